@@ -1,0 +1,39 @@
+# Two commands for a fresh machine with Python 3.11: `make study` and `make test`.
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+JOBS   ?= 2
+STAMP  := $(VENV)/.installed
+
+.PHONY: study test lint bench clean help
+
+help:
+	@echo "make study   create .venv, install, run the whole study (snakemake -j$(JOBS) all)"
+	@echo "make test    create .venv, install, run the test suite"
+	@echo "make lint    ruff check"
+	@echo "make bench   solver throughput benchmark"
+
+$(BIN)/python:
+	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run 'make PYTHON=/path/to/python3.11 ...'"; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	@touch $(STAMP)
+
+study: $(STAMP)
+	$(BIN)/snakemake -j$(JOBS) all
+
+test: $(STAMP)
+	$(BIN)/python -m ruff check .
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/python -m ruff check .
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/throughput.py
+
+clean:
+	rm -rf results .snakemake logs
