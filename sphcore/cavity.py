@@ -1,0 +1,81 @@
+"""The lid-driven cavity: fluid layouts, wall ("virtual", type 1) particles, particle masses.
+
+Fluid layouts for n x n particles with spacing d = L/n (positions in m):
+- regular: ((i - 1/2) d, (j - 1/2) d), i, j = 1..n;
+- pseudorandom: the regular lattice, each coordinate shifted by U[-jitter d, +jitter d];
+- random: n^2 points uniform in [d/2, L - d/2]^2.
+Walls sit ON the four wall lines at spacing d/2, 8n particles, the lid row (y = L, both top
+corners included) moving at (V, 0).
+"""
+
+from __future__ import annotations
+
+import zlib
+
+import numpy as np
+
+from .params import CaseSpec
+
+
+def spacing(n: int, length: float) -> float:
+    """Regular-lattice spacing d = L/n [m]."""
+    return length / n
+
+
+def case_rng(case: CaseSpec) -> np.random.Generator:
+    """Random stream fixed by (seed, distribution, n): reproducible per case, in any job order."""
+    key = zlib.crc32(case.layout_key.encode("utf-8"))
+    return np.random.default_rng(np.random.SeedSequence([int(case.seed), key]))
+
+
+def regular_layout(n: int, length: float) -> np.ndarray:
+    """Cell-centred n x n lattice, shape (n^2, 2) [m], x fastest."""
+    d = spacing(n, length)
+    c = (np.arange(1, n + 1) - 0.5) * d
+    xx, yy = np.meshgrid(c, c, indexing="xy")
+    return np.column_stack([xx.ravel(), yy.ravel()])
+
+
+def pseudorandom_layout(n: int, length: float, jitter: float,
+                        rng: np.random.Generator) -> np.ndarray:
+    """Regular lattice with each coordinate shifted uniformly within +-jitter*d [m]."""
+    d = spacing(n, length)
+    base = regular_layout(n, length)
+    return base + rng.uniform(-jitter * d, jitter * d, size=base.shape)
+
+
+def random_layout(n: int, length: float, rng: np.random.Generator) -> np.ndarray:
+    """n^2 points uniform in [d/2, L - d/2]^2 [m]."""
+    d = spacing(n, length)
+    return rng.uniform(0.5 * d, length - 0.5 * d, size=(n * n, 2))
+
+
+def fluid_layout(case: CaseSpec, length: float) -> np.ndarray:
+    """Initial fluid positions of a case, shape (n^2, 2) [m]."""
+    if case.distribution == "regular":
+        return regular_layout(case.n, length)
+    rng = case_rng(case)
+    if case.distribution == "pseudorandom":
+        return pseudorandom_layout(case.n, length, case.jitter, rng)
+    return random_layout(case.n, length, rng)
+
+
+def wall_particles(n: int, length: float, lid_speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Wall positions (8n, 2) [m] and velocities (8n, 2) [m/s]: top, bottom, left, right."""
+    half = 0.5 * spacing(n, length)
+    k_full = np.arange(0, 2 * n + 1) * half
+    k_side = np.arange(1, 2 * n) * half
+    top = np.column_stack([k_full, np.full_like(k_full, length)])
+    bottom = np.column_stack([k_full, np.zeros_like(k_full)])
+    left = np.column_stack([np.zeros_like(k_side), k_side])
+    right = np.column_stack([np.full_like(k_side, length), k_side])
+    x = np.vstack([top, bottom, left, right])
+    v = np.zeros_like(x)
+    v[: top.shape[0], 0] = lid_speed
+    return x, v
+
+
+def particle_mass(n: int, length: float, rho0: float) -> float:
+    """m = rho0 d^2 for every particle, fluid and wall [kg/m] (2-D, per unit depth)."""
+    d = spacing(n, length)
+    return rho0 * d * d

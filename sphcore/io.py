@@ -1,0 +1,152 @@
+"""HDF5 run files (format "sphcore-run/1") and provenance.
+
+Layout (all arrays SI, float64; N = fluid particles, W = wall particles):
+  /                 attributes: format, case_id, distribution, n, seed, jitter, scheme, dt, steps,
+                    steps_done, params (JSON), sphcore_version, source_hash, wall_seconds,
+                    particle_steps_per_second, status ("complete" | "diverged"), message,
+                    timestep_limits (JSON, s), created (UTC ISO time), extra attributes
+  initial/x, initial/v       (N, 2) m, m/s
+  walls/x, walls/v           (W, 2) m, m/s (lid row first)
+  final/x, final/v           (N, 2): x^s and the reported v^{s-1/2} (XSPH included)
+  final/rho, final/p, final/e  (N,) of the last evaluation; e is v-level specific energy
+  snapshots/<step:06d>/{x,v,rho,p}   attribute step, time
+  history/<quantity>         1-D, attribute unit and description
+The file is written under a temporary name and renamed when complete, so a file at the final
+path is always whole; its ``status`` says whether the run itself completed.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from . import __version__
+from .integrate import HISTORY_FIELDS as HISTORY_META
+
+FORMAT = "sphcore-run/1"
+
+
+def source_hash() -> str:
+    """sha256 over sphcore's own .py sources (names and contents), first 16 hex digits."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def provenance() -> dict[str, str]:
+    """Package version, source hash and creation time of an output file."""
+    return {
+        "sphcore_version": __version__,
+        "source_hash": source_hash(),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def atomic_path(path: Path) -> Path:
+    """Temporary sibling of ``path`` (same directory, so the final rename is atomic)."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def _attr(value: Any) -> Any:
+    if isinstance(value, dict | list | tuple):
+        return json.dumps(value, sort_keys=True)
+    if value is None:
+        return "null"
+    return value
+
+
+@dataclass
+class RunData:
+    """A run file in memory (see the module docstring for the meaning of each field)."""
+
+    attrs: dict[str, Any]
+    initial_x: np.ndarray
+    initial_v: np.ndarray
+    walls_x: np.ndarray
+    walls_v: np.ndarray
+    final: dict[str, np.ndarray]
+    history: dict[str, np.ndarray]
+    snapshots: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return json.loads(self.attrs["params"])
+
+    @property
+    def complete(self) -> bool:
+        return self.attrs.get("status") == "complete"
+
+
+def write_run(path: str | Path, data: RunData) -> None:
+    """Write ``data`` to ``path`` atomically (temporary name, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = atomic_path(path)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            for key, value in data.attrs.items():
+                f.attrs[key] = _attr(value)
+            f["initial/x"] = data.initial_x
+            f["initial/v"] = data.initial_v
+            f["walls/x"] = data.walls_x
+            f["walls/v"] = data.walls_v
+            for key, arr in data.final.items():
+                f[f"final/{key}"] = arr
+            snaps = f.create_group("snapshots")
+            for step, arrays in sorted(data.snapshots.items()):
+                g = snaps.create_group(f"{step:06d}")
+                g.attrs["step"] = step
+                if "time" in arrays:
+                    g.attrs["time"] = float(arrays["time"])
+                for key, arr in arrays.items():
+                    if key != "time":
+                        g[key] = arr
+            hist = f.create_group("history")
+            for key, arr in data.history.items():
+                hist[key] = arr
+                unit, desc = HISTORY_META.get(key, ("", ""))
+                hist[key].attrs["unit"] = unit
+                hist[key].attrs["description"] = desc
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def read_run(path: str | Path, snapshots: bool = True) -> RunData:
+    """Read a run file; raises ValueError naming the file when it is not a sphcore run."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"run file {path} does not exist; run the simulate step first")
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != FORMAT:
+            raise ValueError(f"{path} is not a {FORMAT} file (format = {f.attrs.get('format')!r})")
+        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        snaps = {}
+        if snapshots:
+            for name, g in f["snapshots"].items():
+                snaps[int(name)] = {k: g[k][()] for k in g}
+                snaps[int(name)]["time"] = g.attrs.get("time", np.nan)
+        return RunData(
+            attrs=attrs,
+            initial_x=f["initial/x"][()],
+            initial_v=f["initial/v"][()],
+            walls_x=f["walls/x"][()],
+            walls_v=f["walls/v"][()],
+            final={k: f["final"][k][()] for k in f["final"]},
+            history={k: f["history"][k][()] for k in f["history"]},
+            snapshots=snaps,
+        )
+
