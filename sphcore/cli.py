@@ -48,6 +48,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--jitter", type=float, default=0.3,
                      help="pseudo-random shift per coordinate, fraction of the spacing "
                           "(default 0.3)")
+    run.add_argument("--boundary", choices=("reflect", "none"), default="reflect",
+                     help="pseudo-random shifts beyond d/2 of a wall are mirrored back "
+                          "(reflect, default) or kept (none: the boundary rows then sit inside "
+                          "the wall force's range and the run explodes)")
     run.add_argument("--config", type=Path,
                      help="YAML/JSON file of scheme parameters (keys as the options below, "
                           "with underscores); options given on the command line win")
@@ -97,7 +101,7 @@ def _run(args: argparse.Namespace) -> int:
 
     params = _scheme_params(args)
     try:
-        case = CaseSpec(args.distribution, args.n, args.seed, args.jitter)
+        case = CaseSpec(args.distribution, args.n, args.seed, args.jitter, args.boundary)
     except ValueError as err:
         raise SystemExit(f"sphcore: {err}") from None
     try:

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 DISTRIBUTIONS = ("regular", "pseudorandom", "random")
 SCHEMES = ("paper",)
 KERNELS = ("cubic_spline",)
+BOUNDARIES = ("reflect", "none")  # how pseudo-random shifts treat the d/2 margin to the walls
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ class CaseSpec:
     n: int  # fluid particles per side (n x n in all)
     seed: int = 1
     jitter: float = 0.3  # pseudo-random shift, fraction of the spacing
-    extra: dict = field(default_factory=dict, compare=False, hash=False)
+    boundary: str = "reflect"  # pseudo-random shifts mirrored to stay d/2 off the walls, or "none"
 
     def __post_init__(self) -> None:
         if self.distribution not in DISTRIBUTIONS:
@@ -107,6 +108,8 @@ class CaseSpec:
             raise ValueError(f"n (particles per side) must be an integer >= 2, got {self.n!r}")
         if not 0 <= self.jitter < 1:
             raise ValueError(f"jitter must be in [0, 1), got {self.jitter!r}")
+        if self.boundary not in BOUNDARIES:
+            raise ValueError(f"boundary must be one of {BOUNDARIES}, got {self.boundary!r}")
 
     @property
     def layout_key(self) -> str:
