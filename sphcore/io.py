@@ -34,21 +34,32 @@ from .integrate import HISTORY_FIELDS as HISTORY_META
 FORMAT = "sphcore-run/1"
 
 
-def source_hash() -> str:
-    """sha256 over sphcore's own .py sources (names and contents), first 16 hex digits."""
+# The modules whose code decides a run's numbers: a change to any of them must rerun the runs.
+SOLVER_MODULES = ("cavity", "integrate", "kernels", "neighbours", "params", "particles", "relax",
+                  "run", "scheme")
+
+
+def source_hash(modules: tuple[str, ...] | None = None) -> str:
+    """sha256 over sphcore's .py sources (names and contents), first 16 hex digits.
+
+    ``modules`` restricts it to those module names (e.g. SOLVER_MODULES); None hashes them all.
+    """
     root = Path(__file__).resolve().parent
     digest = hashlib.sha256()
     for path in sorted(root.glob("*.py")):
+        if modules is not None and path.stem not in modules:
+            continue
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
 def provenance() -> dict[str, str]:
-    """Package version, source hash and creation time of an output file."""
+    """Package version, source hashes (all of sphcore, solver only) and creation time."""
     return {
         "sphcore_version": __version__,
         "source_hash": source_hash(),
+        "solver_hash": source_hash(SOLVER_MODULES),
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }
 

@@ -10,7 +10,14 @@ from typing import Any
 import numpy as np
 
 from .cavity import fluid_layout
-from .integrate import RunResult, SimulationDiverged, simulate, timestep_limits, timestep_warnings
+from .integrate import (
+    HISTORY_FIELDS,
+    RunResult,
+    SimulationDiverged,
+    simulate,
+    timestep_limits,
+    timestep_warnings,
+)
 from .io import RunData, provenance, read_run, write_run
 from .params import CaseSpec, SchemeParams
 from .particles import Particles, cavity_particles
@@ -87,25 +94,45 @@ def result_to_run_data(result: RunResult, initial: Particles, case: CaseSpec,
     )
 
 
+def write_initial(case: CaseSpec, params: SchemeParams, out: str | Path,
+                  relaxed: bool = False, with_seed: bool = False) -> RunData:
+    """Write a case's initial state as a run file with zero steps (status "complete"), so that
+    ``run_case(initial_file=...)`` and plots read it like any other state."""
+    particles = initial_particles(case, params)
+    nf = particles.n_fluid
+    result = RunResult(particles, 0, "complete", "initial state, no steps", {
+        name: np.empty(0) for name in HISTORY_FIELDS})
+    cid = case_id(case, relaxed=relaxed, with_seed=with_seed)
+    data = result_to_run_data(result, particles, case, params, cid, {"stage": "initial"})
+    data.attrs["steps"] = 0
+    data.final["x"] = particles.x[:nf].copy()
+    write_run(out, data)
+    return data
+
+
+def start_positions(initial_file: str | Path) -> np.ndarray:
+    """Final fluid positions [m] of a complete run file (an initial state or a relaxation)."""
+    src = read_run(initial_file, snapshots=False)
+    if not src.complete:
+        raise ValueError(f"initial file {initial_file} has status {src.attrs.get('status')!r}; "
+                         "rerun the step that made it")
+    return src.final["x"]
+
+
 def run_case(case: CaseSpec, params: SchemeParams, out: str | Path, *,
              snapshot_every: int = 0, history_every: int = 1, threads: int = 1,
              initial_file: str | Path | None = None, relaxed: bool = False,
              with_seed: bool = False, progress: bool = True) -> RunData:
     """Run one case and write its run file to ``out``.
 
-    ``initial_file``: a run file (e.g. a relaxation) whose final positions start this run, at
-    rest. Raises SimulationDiverged after writing the file (status "diverged") when it fails.
+    ``initial_file``: a run file (an initial state or a relaxation) whose final positions start
+    this run, at rest. Raises SimulationDiverged after writing the file (status "diverged").
     """
     fluid_x = None
     extra: dict[str, Any] = {"relaxed": relaxed}
     if initial_file is not None:
-        src = read_run(initial_file, snapshots=False)
-        if not src.complete:
-            raise ValueError(f"initial file {initial_file} has status {src.attrs.get('status')!r}"
-                             "; rerun the step that made it")
-        fluid_x = src.final["x"]
+        fluid_x = start_positions(initial_file)
         extra["initial_file"] = str(initial_file)
-        extra["initial_source_status"] = src.attrs.get("status")
     particles = initial_particles(case, params, fluid_x)
     for warning in timestep_warnings(params, case.n):
         log.warning(warning)

@@ -1,0 +1,65 @@
+# The study of Young et al., "Regular or random: a discussion on SPH initial particle
+# distribution": a lid-driven cavity at Re = 1 from three initial layouts at four resolutions.
+# Every key is validated by workflow/schemas/config.schema.yaml (types, ranges, defaults).
+# Changing a value reruns exactly the jobs that depend on it.
+
+study:
+  distributions: [regular, pseudorandom, random]   # initial fluid layouts
+  resolutions: [20, 40, 60, 80]                    # fluid particles per side (n x n in all)
+  seeds: [1]               # one run per seed for pseudorandom/random (ids get _s{seed} if > 1)
+  jitter: 0.3              # pseudo-random shift per coordinate, fraction of the spacing L/n
+  boundary: reflect        # pseudo-random shifts mirrored to keep L/(2n) off the walls ("none":
+                           # the literal reading, whose boundary rows explode in step 1)
+
+physics:                   # SI units
+  length: 1.0e-3           # cavity side L [m]
+  lid_speed: 1.0e-3        # lid velocity U [m/s]
+  rho0: 1000.0             # density [kg/m^3]
+  eta: 1.0e-3              # dynamic viscosity [Pa s]  (Re = rho0 U L / eta = 1)
+  sound_speed: 0.01        # c in p = c^2 rho [m/s]
+
+numerics:
+  scheme: paper            # the book's shear-cavity solver as FORMULATION.md states it
+  kernel: cubic_spline     # support 2h
+  dt: 2.0e-5               # time step [s]
+  steps: 7500              # time steps (t_end = steps * dt = 0.15 s)
+  snapshot_every: 750      # store (x, v, rho, p) every this many steps (0: none)
+  history_every: 1         # time-history sampling [steps]
+  h_factor: 1.0            # smoothing length h in units of the spacing L/n
+  xsph_eps: 0.3            # XSPH coefficient, added once per step (not times dt)
+  wall_r0_factor: 0.5      # Lennard-Jones wall cut-off r0 in units of the spacing
+  wall_strength: 1.0e-2    # D of the wall force [m^2/s^2]
+  wall_p1: 12              # repulsive exponent
+  wall_p2: 4               # attractive exponent
+  e0: 357.1                # initial specific internal energy [J/kg] (fed back into nothing)
+
+resources:
+  threads_per_run: 1       # Numba threads per SPH run (-j2 then runs two cases at once)
+  mem_mb_per_run: 1000     # memory requested per SPH job [MB] (cluster profiles)
+  runtime_min_per_run: 30  # wall time requested per SPH job [min] (cluster profiles)
+
+relaxation:                # the paper's "allowed to reach equilibrium" 60^2 random start
+  cases: [random_60]       # {distribution}_{n} of the study that get a _relaxed twin
+  ke_fraction: 1.0e-5      # stop once kinetic energy < ke_fraction * its peak ...
+  min_steps: 200           # ... but not before this many steps
+  max_steps: 40000         # ... and at the latest after this many steps
+
+reference:                 # scikit-fem Stokes solve, Taylor-Hood P2/P1
+  n_cells: 48              # graded tensor cells per side (each split into four triangles)
+  grading: 1.5             # tanh stretching toward the walls (0: uniform)
+  navier_stokes: false     # true: steady Navier-Stokes at the configured Re instead of Stokes
+  grid_n: 201              # stored uniform sample grid per side (walls included)
+  line_n: 101              # points per centreline profile (ends included)
+
+postprocessing:
+  grid_n: 50               # interpolation grid points per side (cell-centred)
+  average_last: 1          # average the last k snapshots (1 = final state, as the paper)
+  rel_floor: 0.01          # relative error masked where |u_ref| < rel_floor * U
+  kernel_sum_min: 0.5      # mask grid points whose Shepard sum sum_j V_j W_j is below this
+  band_halfwidth: 0.5      # particle band around a centreline, in units of the spacing L/n
+  profile_points: 101      # interpolated centreline points (ends included)
+  noise_fit_degree: 8      # polynomial degree of the smooth fit behind the noise measure
+  dpi: 200                 # PNG resolution of the figures
+
+report:
+  title: "Regular or random: the SPH initial particle distribution, reproduced"

@@ -1,0 +1,128 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: Configuration of the cavity initial-distribution study
+description: >
+  Every key of config.yaml. Defaults are the paper's values; SI units unless said otherwise.
+type: object
+additionalProperties: false
+required: [study, physics, numerics]
+
+definitions:
+  positive_number: {type: number, exclusiveMinimum: 0}
+  case_key:
+    type: string
+    pattern: "^(regular|pseudorandom|random)_[0-9]+$"
+
+properties:
+  study:
+    type: object
+    additionalProperties: false
+    properties:
+      distributions:
+        description: initial fluid layouts
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [regular, pseudorandom, random]}
+        default: [regular, pseudorandom, random]
+      resolutions:
+        description: fluid particles per side (n x n in all)
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 2, maximum: 1000}
+        default: [20, 40, 60, 80]
+      seeds:
+        description: random seeds; pseudorandom and random cases run once per seed
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
+        default: [1]
+      jitter:
+        description: pseudo-random shift per coordinate, fraction of the spacing L/n
+        type: number
+        minimum: 0
+        exclusiveMaximum: 1
+        default: 0.3
+      boundary:
+        description: pseudo-random shifts beyond L/(2n) of a wall mirrored back (reflect) or kept
+        type: string
+        enum: [reflect, none]
+        default: reflect
+  physics:
+    type: object
+    additionalProperties: false
+    properties:
+      length: {description: "cavity side L [m]", $ref: "#/definitions/positive_number", default: 1.0e-3}
+      lid_speed: {description: "lid velocity U [m/s]", $ref: "#/definitions/positive_number", default: 1.0e-3}
+      rho0: {description: "density [kg/m^3]", $ref: "#/definitions/positive_number", default: 1000.0}
+      eta: {description: "dynamic viscosity [Pa s]", $ref: "#/definitions/positive_number", default: 1.0e-3}
+      sound_speed: {description: "c in p = c^2 rho [m/s]", $ref: "#/definitions/positive_number", default: 0.01}
+  numerics:
+    type: object
+    additionalProperties: false
+    properties:
+      scheme: {description: SPH scheme, type: string, enum: [paper], default: paper}
+      kernel: {description: smoothing kernel, type: string, enum: [cubic_spline], default: cubic_spline}
+      dt: {description: "time step [s]", $ref: "#/definitions/positive_number", default: 2.0e-5}
+      steps: {description: number of time steps, type: integer, minimum: 1, default: 7500}
+      snapshot_every: {description: "snapshot interval [steps], 0 for none", type: integer, minimum: 0, default: 750}
+      history_every: {description: "time-history interval [steps]", type: integer, minimum: 1, default: 1}
+      h_factor: {description: smoothing length in units of the spacing, $ref: "#/definitions/positive_number", default: 1.0}
+      xsph_eps: {description: XSPH coefficient (per step), type: number, minimum: 0, exclusiveMaximum: 1, default: 0.3}
+      wall_r0_factor: {description: wall-force cut-off in units of the spacing, $ref: "#/definitions/positive_number", default: 0.5}
+      wall_strength: {description: "D of the wall force [m^2/s^2]", type: number, minimum: 0, default: 1.0e-2}
+      wall_p1: {description: repulsive exponent, type: integer, minimum: 1, default: 12}
+      wall_p2: {description: attractive exponent, type: integer, minimum: 1, default: 4}
+      e0: {description: "initial specific internal energy [J/kg]", type: number, default: 357.1}
+  resources:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      threads_per_run: {description: Numba threads per SPH run, type: integer, minimum: 1, default: 1}
+      mem_mb_per_run: {description: "memory per SPH job [MB]", type: integer, minimum: 100, default: 1000}
+      runtime_min_per_run: {description: "wall time per SPH job [min]", type: integer, minimum: 1, default: 30}
+  relaxation:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      cases:
+        description: "{distribution}_{n} cases of the study that get a pre-relaxed twin"
+        type: array
+        uniqueItems: true
+        items: {$ref: "#/definitions/case_key"}
+        default: [random_60]
+      ke_fraction: {description: stop when kinetic energy < this fraction of its peak, type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-5}
+      min_steps: {description: fewest relaxation steps, type: integer, minimum: 1, default: 200}
+      max_steps: {description: most relaxation steps, type: integer, minimum: 1, default: 40000}
+  reference:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_cells: {description: graded cells per side of the reference mesh, type: integer, minimum: 2, default: 48}
+      grading: {description: tanh grading toward the walls (0 uniform), type: number, minimum: 0, default: 1.5}
+      navier_stokes: {description: steady Navier-Stokes at the configured Re instead of Stokes, type: boolean, default: false}
+      grid_n: {description: stored sample grid points per side, type: integer, minimum: 3, default: 201}
+      line_n: {description: points per stored centreline, type: integer, minimum: 3, default: 101}
+  postprocessing:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      grid_n: {description: interpolation grid points per side, type: integer, minimum: 2, default: 50}
+      average_last: {description: average the last k snapshots, type: integer, minimum: 1, default: 1}
+      rel_floor: {description: "relative error masked where |u_ref| < rel_floor U", type: number, exclusiveMinimum: 0, default: 0.01}
+      kernel_sum_min: {description: mask grid points whose Shepard sum is below this, type: number, minimum: 0, default: 0.5}
+      band_halfwidth: {description: "particle band half-width around a centreline [L/n]", type: number, exclusiveMinimum: 0, default: 0.5}
+      profile_points: {description: interpolated centreline points, type: integer, minimum: 3, default: 101}
+      noise_fit_degree: {description: degree of the smooth fit behind the noise measure, type: integer, minimum: 1, default: 8}
+      dpi: {description: PNG resolution, type: integer, minimum: 50, default: 200}
+  report:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      title: {description: report title, type: string, default: "Regular or random: the SPH initial particle distribution, reproduced"}

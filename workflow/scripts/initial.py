@@ -1,0 +1,13 @@
+"""Rule initial: write a case's initial layout (fluid + walls) as a zero-step run file."""
+
+from sphcore.logs import step_logging
+from sphcore.params import SchemeParams
+from sphcore.run import write_initial
+from sphcore.study import case_from_params
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+with step_logging(sm.log[0], f"initial {sm.wildcards.base}") as log:
+    case, with_seed = case_from_params(sm.params.case)
+    params = SchemeParams.from_dict(__import__("json").loads(sm.params.scheme))
+    write_initial(case, params, sm.output[0], with_seed=with_seed)
+    log.info("wrote %s", sm.output[0])

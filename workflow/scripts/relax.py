@@ -1,0 +1,18 @@
+"""Rule relax: settle a layout with every wall still; its final positions start the sheared
+``_relaxed`` run."""
+
+import json
+
+from sphcore.logs import step_logging
+from sphcore.params import SchemeParams
+from sphcore.relax import relax_case
+from sphcore.study import case_from_params
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+with step_logging(sm.log[0], f"relax {sm.wildcards.relaxed_case}"):
+    case, with_seed = case_from_params(sm.params.case)
+    cfg = sm.params.relaxation
+    relax_case(case, SchemeParams.from_dict(json.loads(sm.params.scheme)), sm.output[0],
+               ke_fraction=cfg["ke_fraction"], max_steps=cfg["max_steps"],
+               min_steps=cfg["min_steps"], initial_file=sm.input[0], threads=sm.threads,
+               with_seed=with_seed)
