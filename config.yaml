@@ -40,7 +40,7 @@ resources:
 
 relaxation:                # the paper's "allowed to reach equilibrium" 60^2 random start
   cases: [random_60]       # {distribution}_{n} of the study that get a _relaxed twin
-  ke_fraction: 1.0e-5      # stop once kinetic energy < ke_fraction * its peak ...
+  ke_fraction: 1.0e-6      # stop once kinetic energy < ke_fraction * its peak ...
   min_steps: 200           # ... but not before this many steps
   max_steps: 40000         # ... and at the latest after this many steps
 
@@ -63,3 +63,10 @@ postprocessing:
 
 report:
   title: "Regular or random: the SPH initial particle distribution, reproduced"
+  significant_digits: 4    # significant digits of numbers in the report's tables
+  best_rules:              # metric-name substring -> best value: min, max or absmin (closest to 0)
+    error: min
+    noise: min
+    drift: absmin
+  captions: {}             # figure name -> caption replacing the built-in one
+  benchmarks_dir: benchmarks   # Snakemake benchmark files read for the performance section

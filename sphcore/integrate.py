@@ -206,7 +206,10 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
     if steps < 1 or snapshot_every < 0 or history_every < 1 or threads < 1:
         raise ValueError("steps >= 1, snapshot_every >= 0, history_every >= 1, threads >= 1")
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    state = particles.copy()
+    # work in cell order: neighbours then sit close in memory, which matters for random layouts
+    order = spatial_order(particles)
+    state = _permuted(particles, order)
+    back = np.argsort(order)
     nf = state.n_fluid
     a = np.zeros((state.n_total, 2))
     av = np.zeros((state.n_total, 2))
@@ -237,7 +240,7 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
             break
         bar.update(done)
         if snapshot_every and done % snapshot_every == 0:
-            snapshots.append((done, _snapshot(state)))
+            snapshots.append((done, _snapshot(state, back)))
         if stop is not None and stop(done, _history(hist[:done], 1)):
             break
     wall = time.perf_counter() - t0
@@ -248,16 +251,33 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
             "a fluid particle leaving the cavity"
         status = "diverged"
         message = (f"diverged at step {done + 1} (t = {(done + 1) * params.dt:.6g} s): "
-                   f"{why} (fluid particle {bad}); kept the state after step {done}")
+                   f"{why} (fluid particle {order[bad]}); kept the state after step {done}")
         log.error("%s: %s", label, message)
-    return RunResult(state, done, status, message, _history(hist[:done], history_every),
-                     snapshots, wall)
+    return RunResult(_permuted(state, back), done, status, message,
+                     _history(hist[:done], history_every), snapshots, wall)
 
 
-def _snapshot(state: Particles) -> dict[str, np.ndarray]:
+def spatial_order(particles: Particles) -> np.ndarray:
+    """Permutation of all particles that sorts the fluid by cells of side 2h (row by row),
+    walls kept last in their order."""
+    nf = particles.n_fluid
+    cell = 2.0 * particles.h
+    c = np.floor(particles.x[:nf] / cell).astype(np.int64)
+    key = c[:, 1] * (int(c[:, 0].max()) + 1) + c[:, 0]
+    fluid = np.argsort(key, kind="stable")
+    return np.concatenate([fluid, np.arange(nf, particles.n_total)])
+
+
+def _permuted(p: Particles, order: np.ndarray) -> Particles:
+    return Particles(p.x[order].copy(), p.v[order].copy(), p.rho[order].copy(),
+                     p.p[order].copy(), p.e[order].copy(), p.mass[order].copy(), p.n_fluid, p.h,
+                     p.spacing)
+
+
+def _snapshot(state: Particles, back: np.ndarray) -> dict[str, np.ndarray]:
     nf = state.n_fluid
-    return {"x": state.x[:nf].copy(), "v": state.v[:nf].copy(), "rho": state.rho[:nf].copy(),
-            "p": state.p[:nf].copy()}
+    idx = back[:nf]
+    return {"x": state.x[idx], "v": state.v[idx], "rho": state.rho[idx], "p": state.p[idx]}
 
 
 def _history(hist: np.ndarray, every: int) -> dict[str, np.ndarray]:

@@ -69,6 +69,18 @@ def get_scheme_json():
     return SCHEME.to_json()
 
 
+FIGURES = [
+    "fig1_initial",
+    "fig2_abs_error",
+    "fig3_rel_error",
+    "fig4_v_horizontal_centreline",
+    "fig5_u_vertical_centreline",
+    "fig_history",
+    "fig_convergence",
+    "fig_relaxation",
+    "fig_reference",
+]
+
 REFERENCE_FILES = [
     "results/reference/stokes.h5",
     "results/reference/centreline_u.csv",

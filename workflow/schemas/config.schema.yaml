@@ -94,7 +94,7 @@ properties:
         uniqueItems: true
         items: {$ref: "#/definitions/case_key"}
         default: [random_60]
-      ke_fraction: {description: stop when kinetic energy < this fraction of its peak, type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-5}
+      ke_fraction: {description: stop when kinetic energy < this fraction of its peak, type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-6}
       min_steps: {description: fewest relaxation steps, type: integer, minimum: 1, default: 200}
       max_steps: {description: most relaxation steps, type: integer, minimum: 1, default: 40000}
   reference:
@@ -126,3 +126,15 @@ properties:
     default: {}
     properties:
       title: {description: report title, type: string, default: "Regular or random: the SPH initial particle distribution, reproduced"}
+      significant_digits: {description: significant digits of numbers in tables, type: integer, minimum: 3, maximum: 6, default: 4}
+      best_rules:
+        description: "metric-name substring -> which value is best (min, max or absmin = closest to 0)"
+        type: object
+        additionalProperties: {type: string, enum: [min, max, absmin]}
+        default: {error: min, noise: min, drift: absmin}
+      captions:
+        description: figure name -> caption replacing the built-in one
+        type: object
+        additionalProperties: {type: string}
+        default: {}
+      benchmarks_dir: {description: directory of Snakemake benchmark files read for timings, type: string, default: benchmarks}

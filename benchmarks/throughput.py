@@ -1,0 +1,79 @@
+"""Solver throughput: particle-steps per second (fluid + wall particles) by resolution, layout
+and thread count, and how the time per step grows with N.
+
+    python benchmarks/throughput.py [--steps 300] [--repeats 3] [--sizes 20 40 60 80 160]
+
+Each measurement is the best of ``repeats`` runs of ``steps`` steps (the best is the least
+disturbed by other load on a shared machine), after a warm-up run that loads the compiled code.
+A machine-readable copy is written to benchmarks/throughput.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from sphcore.cavity import fluid_layout
+from sphcore.integrate import simulate
+from sphcore.io import source_hash
+from sphcore.params import CaseSpec, SchemeParams
+from sphcore.particles import cavity_particles
+
+
+def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -> dict:
+    params = SchemeParams(steps=steps)
+    start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
+    # spin the flow up first: the steady state, not the first steps, is what a study pays for
+    warm = simulate(start, params, steps=min(1000, 10 * steps), threads=threads, progress=False)
+    state = warm.particles
+    state.v[: state.n_fluid] = warm.particles.v[: state.n_fluid]
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        simulate(state, params, steps=steps, threads=threads, progress=False)
+        best = min(best, time.perf_counter() - t0)
+    total = state.n_total
+    return {"n": n, "distribution": distribution, "threads": threads, "particles": total,
+            "seconds_per_step": best / steps, "particle_steps_per_second": total * steps / best}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[20, 40, 60, 80, 160])
+    ap.add_argument("--distributions", nargs="+", default=["regular", "random"])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--out", type=Path, default=Path(__file__).with_name("throughput.json"))
+    args = ap.parse_args()
+    rows = []
+    print(f"{'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} {'Mpart-steps/s':>14}")
+    for threads in args.threads:
+        for dist in args.distributions:
+            for n in args.sizes:
+                r = measure(n, dist, threads, args.steps, args.repeats)
+                rows.append(r)
+                print(f"{n:4d} {dist:>8} {threads:3d} {r['particles']:6d} "
+                      f"{1e6 * r['seconds_per_step']:9.1f} "
+                      f"{r['particle_steps_per_second'] / 1e6:14.2f}", flush=True)
+    for threads in args.threads:
+        for dist in args.distributions:
+            sel = [r for r in rows if r["threads"] == threads and r["distribution"] == dist]
+            if len(sel) >= 2:
+                slope = np.polyfit(np.log([r["particles"] for r in sel]),
+                                   np.log([r["seconds_per_step"] for r in sel]), 1)[0]
+                print(f"time per step ~ N^{slope:.2f} ({dist}, {threads} thread(s))")
+    meta = {"machine": platform.processor() or platform.machine(), "cpus": numba.config.NUMBA_NUM_THREADS,
+            "source_hash": source_hash(), "rows": rows}
+    args.out.write_text(json.dumps(meta, indent=1))
+
+
+if __name__ == "__main__":
+    main()
