@@ -1,0 +1,33 @@
+# The summary report: results/report/summary.html (self-contained) and summary.pdf, from the
+# tables, figures, reference summary and relaxation files. Uses RELAXED_CASES, relax_file()
+# and FIGURES from common.smk; benchmark files under benchmarks/ are read if present (not inputs).
+
+# The per-seed summary table exists (and is shown as mean ± std) only when several seeds run.
+REPORT_SUMMARY = (
+    ["results/tables/metrics_summary.csv"] if len(config["study"].get("seeds", [1])) > 1 else []
+)
+
+
+localrules:
+    report,
+
+
+rule report:
+    input:
+        metrics="results/tables/metrics.csv",
+        claims="results/tables/claims.csv",
+        summary=REPORT_SUMMARY,
+        figures=expand("results/figures/{fig}.png", fig=FIGURES),
+        reference="results/reference/summary.json",
+        relax=[relax_file(case) for case in RELAXED_CASES],
+    output:
+        html="results/report/summary.html",
+        pdf="results/report/summary.pdf",
+    params:
+        # the report block only shapes the report; listed so that changing it reruns this rule
+        options=config.get("report", {}),
+        configfiles=[str(path) for path in workflow.configfiles],
+    log:
+        "logs/report.log",
+    script:
+        "../scripts/report.py"

@@ -1,0 +1,46 @@
+"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.report."""
+
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+from sphcore.report import render_report
+
+
+def _paths(value: Any) -> list[str]:
+    """A named Snakemake input as a list (an empty or single entry is allowed)."""
+    if value is None:
+        return []
+    return [value] if isinstance(value, str) else [str(v) for v in value]
+
+
+def main(smk: Any) -> None:
+    """Read the rule's inputs, params and config; write both outputs; log what was missing."""
+    logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
+                        format="%(asctime)s %(levelname)s %(message)s")
+    log = logging.getLogger("report")
+    summary = _paths(getattr(smk.input, "summary", None))
+    try:
+        context = render_report(
+            smk.input.metrics,
+            smk.input.claims,
+            {Path(p).stem: p for p in _paths(smk.input.figures)},
+            smk.input.reference,
+            smk.output.html,
+            smk.output.pdf,
+            config=smk.config,
+            metrics_summary=summary[0] if summary else None,
+            relax_files=_paths(smk.input.relax),
+            config_files=smk.params.configfiles,
+            repo_dir=Path.cwd(),
+        )
+    except (OSError, ValueError) as exc:
+        log.error("report failed: %s", exc)
+        sys.exit(f"report: {exc}")
+    log.info("wrote %s and %s (%d notes about missing inputs)", smk.output.html, smk.output.pdf,
+             len(context["notes"]))
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 (injected by Snakemake's script directive)
