@@ -28,12 +28,13 @@ from sphcore.particles import cavity_particles
 
 
 def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -> dict:
-    params = SchemeParams(steps=steps)
+    # the paper's dt, or a stable one where it exceeds the viscous limit (160^2 and finer)
+    h = 1e-3 / n
+    params = SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
     # spin the flow up first: the steady state, not the first steps, is what a study pays for
     warm = simulate(start, params, steps=min(1000, 10 * steps), threads=threads, progress=False)
     state = warm.particles
-    state.v[: state.n_fluid] = warm.particles.v[: state.n_fluid]
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -41,7 +42,8 @@ def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -
         best = min(best, time.perf_counter() - t0)
     total = state.n_total
     return {"n": n, "distribution": distribution, "threads": threads, "particles": total,
-            "seconds_per_step": best / steps, "particle_steps_per_second": total * steps / best}
+            "dt": params.dt, "seconds_per_step": best / steps,
+            "particle_steps_per_second": total * steps / best}
 
 
 def main() -> None:
@@ -70,8 +72,8 @@ def main() -> None:
                 slope = np.polyfit(np.log([r["particles"] for r in sel]),
                                    np.log([r["seconds_per_step"] for r in sel]), 1)[0]
                 print(f"time per step ~ N^{slope:.2f} ({dist}, {threads} thread(s))")
-    meta = {"machine": platform.processor() or platform.machine(), "cpus": numba.config.NUMBA_NUM_THREADS,
-            "source_hash": source_hash(), "rows": rows}
+    meta = {"machine": platform.processor() or platform.machine(),
+            "cpus": numba.config.NUMBA_NUM_THREADS, "source_hash": source_hash(), "rows": rows}
     args.out.write_text(json.dumps(meta, indent=1))
 
 

@@ -8,10 +8,10 @@ One evaluation (``evaluate``): reset walls (rho0, p = c^2 rho0) -> normalised su
 -> EOS p = c^2 rho -> strain rate eps -> fluid accelerations (pa_sph = 2 momentum + one-sided
 Lennard-Jones wall force), energy rate and the XSPH correction.
 
-Rows are Verlet candidates (all pairs within 2h + skin, in ascending j). Each pass recomputes
-the kernel from positions, which is cheaper than storing per-pair arrays (the loops are
-memory-bound); a candidate with r >= 2h gets exactly W = 0 and grad W = 0, so it adds exact
-zeros and every sum equals the sum over the r < 2h pairs in ascending j.
+Neighbours: Verlet candidate rows (all pairs within 2h + skin, ascending j) are filtered to the
+exact r < 2h pairs by the density pass, which stores each pair's W and grad W once; the strain
+and force passes then read them back (recomputing the kernel there costs several times more
+than the memory traffic). Every sum runs over the r < 2h pairs in ascending j.
 """
 
 from __future__ import annotations
@@ -28,11 +28,16 @@ SKIN = 0.4  # Verlet skin in units of h: candidates within 2h + skin, rebuilt af
 
 
 @njit(cache=True, parallel=True)
-def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin):
+def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin,
+                      nbr, cnt, w, gx, gy):
     """Normalised summation density [kg/m^3] for fluid and walls alike:
     rho_i = (m_i W_ii + sum m_j W_ij) / ((m_i/rho_i) W_ii + sum (m_j/rho_j) W_ij), with the
-    densities of the previous evaluation (vol_old = m/rho_old). Also each fluid particle's
-    nearest fluid neighbour within 2h [m] (inf if none)."""
+    densities of the previous evaluation (vol_old = m/rho_old).
+
+    Also filters the candidate rows to the pairs with r < 2h, storing j, W_ij [1/m^2] and
+    grad_i W_ij [1/m^3] in (nbr, cnt, w, gx, gy), and each fluid particle's nearest fluid
+    neighbour within 2h [m] (inf if none) in dmin.
+    """
     radius = 2.0 * h
     inv_h = 1.0 / h
     sigma = cubic_sigma(h)
@@ -43,45 +48,44 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin):
         near = math.inf
         xi = x[i, 0]
         yi = x[i, 1]
+        k = 0
         for c in range(ncand[i]):
             j = cand[i, c]
             dx = xi - x[j, 0]
             dy = yi - x[j, 1]
             r = math.sqrt(dx * dx + dy * dy)
-            wij, _ = cubic_pair(r, radius, inv_h, sigma)
+            wij, f = cubic_pair(r, radius, inv_h, sigma)
             num += mass[j] * wij
             den += vol_old[j] * wij
             near = min(near, r if (j < n_fluid and r < radius) else math.inf)
+            # branch-free compaction: always write, advance only for a real pair
+            nbr[i, k] = j
+            w[i, k] = wij
+            gx[i, k] = f * dx
+            gy[i, k] = f * dy
+            k += r < radius
+        cnt[i] = k
         rho_new[i] = num / den
         dmin[i] = near
 
 
 @njit(cache=True, parallel=True)
-def strain_rate(x, cand, ncand, h, vol, v, eps):
+def strain_rate(nbr, cnt, gx, gy, vol, v, eps):
     """eps_i^ab = sum (m_j/rho_j)[v_ji^a d_b W + v_ji^b d_a W - 2/3 delta^ab v_ji.grad W] [1/s].
 
     vol = m/rho with the new densities. The -2/3 (3-D deviatoric) factor is the book's, kept in
     2-D. eps columns: xx, xy, yy.
     """
-    radius = 2.0 * h
-    inv_h = 1.0 / h
-    sigma = cubic_sigma(h)
-    for i in prange(x.shape[0]):
+    for i in prange(nbr.shape[0]):
         exx = 0.0
         exy = 0.0
         eyy = 0.0
-        xi = x[i, 0]
-        yi = x[i, 1]
         vxi = v[i, 0]
         vyi = v[i, 1]
-        for c in range(ncand[i]):
-            j = cand[i, c]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            _, f = cubic_pair(r, radius, inv_h, sigma)
-            wx = f * dx
-            wy = f * dy
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            wx = gx[i, k]
+            wy = gy[i, k]
             g = vol[j]
             dvx = v[j, 0] - vxi
             dvy = v[j, 1] - vyi
@@ -95,7 +99,7 @@ def strain_rate(x, cand, ncand, h, vol, v, eps):
 
 
 @njit(cache=True, parallel=True)
-def fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, cand, ncand, h,
+def fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, nbr, cnt, w, gx, gy,
                 r0, wall_d, p1, p2, xsph_eps, a, av, de):
     """dv/dt [m/s^2], XSPH increment av [m/s] and de/dt [J/(kg s)] of the fluid particles.
 
@@ -105,25 +109,16 @@ def fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, cand, ncand, h,
     av_i = xsph_eps sum 2 m_j / (rho_i + rho_j) (v_j - v_i) W_ij;
     de_i/dt = 1/2 sum m_j (pr2_i + pr2_j) v_ij.grad W + eta/(2 rho_i) eps_i : eps_i.
     """
-    radius = 2.0 * h
-    inv_h = 1.0 / h
-    sigma = cubic_sigma(h)
     for i in prange(n_fluid):
         ax = 0.0
         ay = 0.0
         sx = 0.0
         sy = 0.0
         he = 0.0
-        xi = x[i, 0]
-        yi = x[i, 1]
-        for c in range(ncand[i]):
-            j = cand[i, c]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            wij, f = cubic_pair(r, radius, inv_h, sigma)
-            wx = f * dx
-            wy = f * dy
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            wx = gx[i, k]
+            wy = gy[i, k]
             pp = pr2[i] + pr2[j]
             txx = tr2[i, 0] + tr2[j, 0]
             txy = tr2[i, 1] + tr2[j, 1]
@@ -134,14 +129,18 @@ def fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, cand, ncand, h,
             dvx = v[i, 0] - v[j, 0]
             dvy = v[i, 1] - v[j, 1]
             he += m * pp * (dvx * wx + dvy * wy)
-            cx = 2.0 * m / (rho[i] + rho[j]) * wij
+            cx = 2.0 * m / (rho[i] + rho[j]) * w[i, k]
             sx -= cx * dvx
             sy -= cx * dvy
-            if j >= n_fluid and r < r0:
-                q = r0 / r
-                fw = wall_d * (q**p1 - q**p2) / (r * r)
-                ax += fw * dx
-                ay += fw * dy
+            if j >= n_fluid:
+                dx = x[i, 0] - x[j, 0]
+                dy = x[i, 1] - x[j, 1]
+                r = math.sqrt(dx * dx + dy * dy)
+                if r < r0:
+                    q = r0 / r
+                    fw = wall_d * (q**p1 - q**p2) / (r * r)
+                    ax += fw * dx
+                    ay += fw * dy
         a[i, 0] = ax
         a[i, 1] = ay
         av[i, 0] = xsph_eps * sx
@@ -152,18 +151,21 @@ def fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, cand, ncand, h,
 
 @njit(cache=True)
 def new_workspace(x: np.ndarray, cap: int):
-    """Verlet rows reused from step to step: (cand (N, cap), ncand (N,), xref (N, 2), dist
-    scratch (N, cap), per-particle scratch (N, 6)). xref = nan forces a build."""
+    """Arrays reused from step to step: Verlet rows (cand (N, cap) int32, ncand, xref (N, 2),
+    dist scratch (N, cap)), pair rows (nbr (N, cap) int32, cnt, w, gx, gy) and per-particle
+    scratch (N, 6). xref = nan forces a build."""
     n = x.shape[0]
-    return (np.empty((n, cap), np.int64), np.zeros(n, np.int64), np.full((n, 2), np.nan),
-            np.empty((n, cap)), np.empty((n, 6)))
+    shape = (n, cap)
+    return (np.empty(shape, np.int32), np.zeros(n, np.int64), np.full((n, 2), np.nan),
+            np.empty(shape), np.empty(shape, np.int32), np.zeros(n, np.int64), np.empty(shape),
+            np.empty(shape), np.empty(shape), np.empty((n, 6)))
 
 
 @njit(cache=True)
 def _candidates(x, n_fluid, h, ws):
     """(Re)build the Verlet rows when a fluid particle moved more than skin/2 since the last
     build, so that they always hold every pair closer than 2h."""
-    cand, ncand, xref, dist, scratch = ws
+    cand, ncand, xref, dist = ws[0], ws[1], ws[2], ws[3]
     skin = SKIN * h
     moved = 0.0
     for i in range(n_fluid):
@@ -181,7 +183,7 @@ def _candidates(x, n_fluid, h, ws):
     need = find_neighbours_into(x, 2.0 * h + skin, lo, hi, cand, dist, ncand)
     if need > cand.shape[1]:
         ws = new_workspace(x, need + 8)
-        cand, ncand, xref, dist, scratch = ws
+        cand, ncand, xref, dist = ws[0], ws[1], ws[2], ws[3]
         find_neighbours_into(x, 2.0 * h + skin, lo, hi, cand, dist, ncand)
     xref[:, :] = x
     return ws
@@ -201,22 +203,22 @@ def evaluate(x, v, rho, p, mass, n_fluid, h, rho0, c, eta, r0, wall_d, p1, p2, x
         rho[i] = rho0
         p[i] = c * c * rho0
     ws = _candidates(x, n_fluid, h, ws)
-    cand, ncand, xref, dist, scratch = ws
+    cand, ncand, _, _, nbr, cnt, w, gx, gy, scratch = ws
     vol = scratch[:, 0]
     pr2 = scratch[:, 1]
     tr2 = scratch[:, 2:5]
     dmin = scratch[:, 5]
     for i in range(nt):
         vol[i] = mass[i] / rho[i]
-    summation_density(x, cand, ncand, h, n_fluid, mass, vol, rho, dmin)
+    summation_density(x, cand, ncand, h, n_fluid, mass, vol, rho, dmin, nbr, cnt, w, gx, gy)
     for i in range(nt):
         p[i] = c * c * rho[i]
         vol[i] = mass[i] / rho[i]
-    strain_rate(x, cand, ncand, h, vol, v, eps)
+    strain_rate(nbr, cnt, gx, gy, vol, v, eps)
     for i in range(nt):
         pr2[i] = p[i] / rho[i] ** 2
         for q in range(3):
             tr2[i, q] = eta * eps[i, q] / rho[i] ** 2
-    fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, cand, ncand, h,
+    fluid_rates(n_fluid, x, v, rho, pr2, tr2, eps, eta, mass, nbr, cnt, w, gx, gy,
                 r0, wall_d, p1, p2, xsph_eps, a, av, de)
     return ws, dmin[:n_fluid].min()
