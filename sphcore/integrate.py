@@ -230,11 +230,13 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
     t0 = time.perf_counter()
     for mark in sorted(marks):
         n_chunk = mark - done
+        # scalars cast explicitly: one compiled specialisation whatever types the caller used
         did, code, bad, ws = _advance(
-            state.x, state.v, state.rho, state.p, state.e, state.mass, nf, state.h,
-            params.rho0, params.sound_speed, params.eta, r0, params.wall_strength,
-            params.wall_p1, params.wall_p2, params.xsph_eps, params.length, params.dt,
-            a, av, de, eps, done == 0, n_chunk, hist[done:mark], ws)
+            state.x, state.v, state.rho, state.p, state.e, state.mass, int(nf), float(state.h),
+            float(params.rho0), float(params.sound_speed), float(params.eta), float(r0),
+            float(params.wall_strength), int(params.wall_p1), int(params.wall_p2),
+            float(params.xsph_eps), float(params.length), float(params.dt),
+            a, av, de, eps, done == 0, int(n_chunk), hist[done:mark], ws)
         done += did
         if code != FAIL_NONE:
             break

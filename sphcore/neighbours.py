@@ -121,12 +121,14 @@ def find_neighbours(x: np.ndarray, radius: float, lo: float, hi: float,
                     cap: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All j != i with |x_i - x_j| < radius, for particles in the box [lo, hi]^2 [m].
 
-    Returns (nbr (N, cap') int64, dist (N, cap') [m], cnt (N,)) with rows padded beyond cnt[i].
+    Returns (nbr (N, cap') int32, dist (N, cap') [m], cnt (N,)) with rows padded beyond cnt[i].
     """
     n = x.shape[0]
     cnt = np.zeros(n, np.int64)
     while True:
-        nbr = np.empty((n, cap), np.int64)
+        # int32 rows, as the solver's: one specialisation per parallel kernel (numba's cache
+        # has mixed up the parallel parts of several specialisations of one function)
+        nbr = np.empty((n, cap), np.int32)
         dist = np.empty((n, cap))
         need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)
         if need <= cap:

@@ -9,10 +9,20 @@ from hypothesis import strategies as st
 from sphcore.neighbours import find_neighbours
 
 
+def distances(x: np.ndarray) -> np.ndarray:
+    return np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
+
+
 def brute_pairs(x: np.ndarray, radius: float) -> set[tuple[int, int]]:
-    d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
-    i, j = np.nonzero(d < radius)
+    i, j = np.nonzero(distances(x) < radius)
     return {(a, b) for a, b in zip(i.tolist(), j.tolist(), strict=True) if a != b}
+
+
+def off_boundary(pairs: set[tuple[int, int]], x: np.ndarray, radius: float) -> set:
+    """Pairs not within round-off of r = radius: on a lattice with radius = 2d, pairs exactly
+    2d apart pass or fail the strict test depending on the last bit (and carry zero weight)."""
+    d = distances(x)
+    return {(i, j) for i, j in pairs if abs(d[i, j] - radius) > 1e-12 * radius}
 
 
 def cell_pairs(x: np.ndarray, radius: float) -> set[tuple[int, int]]:
@@ -43,7 +53,9 @@ def test_jittered_lattices_match_brute_force(n: int, seed: int, jitter: float) -
     x = np.column_stack([xx.ravel(), yy.ravel()])
     x += np.random.default_rng(seed).uniform(-jitter * d, jitter * d, size=x.shape)
     radius = 2 * d  # the solver's support: lattice pairs sit exactly on the boundary
-    assert cell_pairs(x, radius) == brute_pairs(x, radius)
+    got, want = cell_pairs(x, radius), brute_pairs(x, radius)
+    assert off_boundary(got, x, radius) == off_boundary(want, x, radius)
+    assert got <= brute_pairs(x, radius * (1 + 1e-12))  # nothing beyond round-off of 2d
 
 
 def test_coincident_particles_are_neighbours() -> None:
