@@ -12,6 +12,8 @@ configfile: "config.yaml"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/reference.smk"
 include: "workflow/rules/simulate.smk"
+include: "workflow/rules/postprocess.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

@@ -58,7 +58,14 @@ postprocessing:
   kernel_sum_min: 0.5      # mask grid points whose Shepard sum sum_j V_j W_j is below this
   band_halfwidth: 0.5      # particle band around a centreline, in units of the spacing L/n
   profile_points: 101      # interpolated centreline points (ends included)
-  noise_fit_degree: 8      # polynomial degree of the smooth fit behind the noise measure
+  noise_fit_degree: 8      # Legendre degree along the line of the smooth fit behind the noise
+  noise_cross_degree: 4    # degree of its term across the particle band (-1: none)
+  claim_min_n: 40          # claims 1, 2, 6 use only n >= this (the paper discards 20^2)
+  claim_fine_n: 60         # smallest n that counts as "fine" (claim 6)
+  claim_order_ratio: 1.0   # "noisier": noise ratio above this (claims 1, 2)
+  claim_clear_ratio: 1.2   # "clearly larger error": ratio above this (claim 3)
+  claim_worse_ratio: 1.05  # "lowers the quality": error ratio above this (claim 4)
+  claim_improvement: 0.10  # relaxed error lower by more than this fraction = improvement (claim 5)
   dpi: 200                 # PNG resolution of the figures
 
 report:

@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+from sphcore.figures import FIGURE_NAMES
 from sphcore.io import SOLVER_MODULES, source_hash
 from sphcore.study import ConfigError, case_spec, case_table, scheme_params, validate_config
 
@@ -69,17 +70,7 @@ def get_scheme_json():
     return SCHEME.to_json()
 
 
-FIGURES = [
-    "fig1_initial",
-    "fig2_abs_error",
-    "fig3_rel_error",
-    "fig4_v_horizontal_centreline",
-    "fig5_u_vertical_centreline",
-    "fig_history",
-    "fig_convergence",
-    "fig_relaxation",
-    "fig_reference",
-]
+FIGURES = list(FIGURE_NAMES)  # results/figures/{name}.png and .pdf
 
 REFERENCE_FILES = [
     "results/reference/stokes.h5",
@@ -89,6 +80,20 @@ REFERENCE_FILES = [
 ]
 
 
+TABLES = [
+    "results/tables/metrics.csv",
+    "results/tables/metrics_summary.csv",
+    "results/tables/profiles.csv",
+    "results/tables/claims.csv",
+]
+
+
 def get_final_targets():
-    targets = [run_file(c) for c in ALL_CASES] + REFERENCE_FILES
-    return targets
+    """Everything `all` builds: the report pulls in runs, reference, tables and figures."""
+    return (
+        [run_file(c) for c in ALL_CASES]
+        + REFERENCE_FILES
+        + TABLES
+        + [f"results/figures/{fig}.{ext}" for fig in FIGURES for ext in ("png", "pdf")]
+        + ["results/report/summary.html", "results/report/summary.pdf"]
+    )

@@ -118,7 +118,14 @@ properties:
       kernel_sum_min: {description: mask grid points whose Shepard sum is below this, type: number, minimum: 0, default: 0.5}
       band_halfwidth: {description: "particle band half-width around a centreline [L/n]", type: number, exclusiveMinimum: 0, default: 0.5}
       profile_points: {description: interpolated centreline points, type: integer, minimum: 3, default: 101}
-      noise_fit_degree: {description: degree of the smooth fit behind the noise measure, type: integer, minimum: 1, default: 8}
+      noise_fit_degree: {description: Legendre degree along the line of the smooth fit behind the noise measure, type: integer, minimum: 1, default: 8}
+      noise_cross_degree: {description: degree of the across-band term of that fit (-1 none), type: integer, minimum: -1, default: 4}
+      claim_min_n: {description: "claims 1, 2 and 6 use only resolutions n >= this (the paper discards 20^2)", type: integer, minimum: 2, default: 40}
+      claim_fine_n: {description: "smallest n that counts as fine in claim 6", type: integer, minimum: 2, default: 60}
+      claim_order_ratio: {description: "noisier means a noise ratio above this (claims 1, 2)", type: number, exclusiveMinimum: 0, default: 1.0}
+      claim_clear_ratio: {description: "clearly larger error means a ratio above this (claim 3)", type: number, exclusiveMinimum: 0, default: 1.2}
+      claim_worse_ratio: {description: "lower quality means an error ratio above this (claim 4)", type: number, exclusiveMinimum: 0, default: 1.05}
+      claim_improvement: {description: "relative error reduction that counts as an improvement (claim 5)", type: number, minimum: 0, default: 0.10}
       dpi: {description: PNG resolution, type: integer, minimum: 50, default: 200}
   report:
     type: object

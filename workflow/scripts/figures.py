@@ -1,0 +1,41 @@
+"""Rule figures: the paper's Figures 1-5 and the extra figures, PNG and PDF
+(results/figures/*; see sphcore.figures)."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pandas as pd  # noqa: E402
+
+from sphcore.analysis import PostConfig, history_curve, read_fields, reference_grid  # noqa: E402
+from sphcore.figures import save_figure, study_figures  # noqa: E402
+from sphcore.io import read_run  # noqa: E402
+from sphcore.logs import step_logging  # noqa: E402
+from sphcore.reference import load_reference  # noqa: E402
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+with step_logging(sm.log[0], "figures") as log:
+    config = PostConfig.from_dict(dict(sm.params.post))
+    cases = [read_fields(p) for p in sm.input.fields]
+    metrics = pd.read_csv(sm.input.metrics)
+    profiles = pd.read_csv(sm.input.profiles)
+    ref = load_reference(sm.input.reference)
+    reference = (*reference_grid(ref.velocity, 100), (ref.vortex_x, ref.vortex_y))
+    relax_curves = {}
+    for path in sm.input.relax:
+        relax = read_run(path, snapshots=False)
+        p = relax.params
+        # relax files live at results/runs/{case}/relax.h5
+        relax_curves[Path(path).parent.name] = history_curve(relax.history, p["length"],
+                                                             p["lid_speed"], p["rho0"])
+    figs = study_figures(cases, metrics, profiles, sm.params.distributions,
+                         sm.params.resolutions, reference, relax_curves)
+    outputs = dict(sm.output.items())
+    for name, fig in figs.items():
+        if f"{name}_png" not in outputs:
+            log.info("skipped %s (not an output of this rule)", name)
+            continue
+        save_figure(fig, [outputs[f"{name}_png"], outputs[f"{name}_pdf"]], dpi=config.dpi)
+        log.info("wrote %s (png, pdf)", name)
