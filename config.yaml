@@ -45,8 +45,8 @@ relaxation:                # the paper's "allowed to reach equilibrium" 60^2 ran
   max_steps: 40000         # ... and at the latest after this many steps
 
 reference:                 # scikit-fem Stokes solve, Taylor-Hood P2/P1
-  n_cells: 48              # graded tensor cells per side (each split into four triangles)
-  grading: 1.5             # tanh stretching toward the walls (0: uniform)
+  n_cells: 128             # graded tensor cells per side (each split into four triangles)
+  grading: 3.0             # tanh stretching toward the walls (0: uniform)
   navier_stokes: false     # true: steady Navier-Stokes at the configured Re instead of Stokes
   grid_n: 201              # stored uniform sample grid per side (walls included)
   line_n: 101              # points per centreline profile (ends included)

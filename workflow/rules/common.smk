@@ -70,6 +70,14 @@ def get_scheme_json():
     return SCHEME.to_json()
 
 
+# The parameters an initial layout depends on: positions, masses, walls, h, e0 (not dt, XSPH, ...)
+LAYOUT_KEYS = ("length", "lid_speed", "rho0", "h_factor", "e0")
+
+
+def get_layout_json():
+    return json.dumps({k: getattr(SCHEME, k) for k in LAYOUT_KEYS}, sort_keys=True)
+
+
 FIGURES = list(FIGURE_NAMES)  # results/figures/{name}.png and .pdf
 
 REFERENCE_FILES = [

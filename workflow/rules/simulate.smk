@@ -6,7 +6,7 @@ rule initial:
         initial_file("{base}"),
     params:
         case=lambda w: get_case_params(w.base),
-        scheme=get_scheme_json(),
+        layout=get_layout_json(),
         solver=SOLVER_HASH,
     log:
         "logs/initial/{base}.log",

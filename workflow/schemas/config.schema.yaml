@@ -102,8 +102,8 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      n_cells: {description: graded cells per side of the reference mesh, type: integer, minimum: 2, default: 48}
-      grading: {description: tanh grading toward the walls (0 uniform), type: number, minimum: 0, default: 1.5}
+      n_cells: {description: graded cells per side of the reference mesh, type: integer, minimum: 2, default: 128}
+      grading: {description: tanh grading toward the walls (0 uniform), type: number, minimum: 0, default: 3.0}
       navier_stokes: {description: steady Navier-Stokes at the configured Re instead of Stokes, type: boolean, default: false}
       grid_n: {description: stored sample grid points per side, type: integer, minimum: 3, default: 201}
       line_n: {description: points per stored centreline, type: integer, minimum: 3, default: 101}

@@ -1,4 +1,10 @@
-"""Rule initial: write a case's initial layout (fluid + walls) as a zero-step run file."""
+"""Rule initial: write a case's initial layout (fluid + walls) as a zero-step run file.
+
+Only the layout parameters reach this rule (common.smk: LAYOUT_KEYS); the others keep their
+defaults in the file's ``params`` attribute and play no part in it.
+"""
+
+import json
 
 from sphcore.logs import step_logging
 from sphcore.params import SchemeParams
@@ -8,6 +14,6 @@ from sphcore.study import case_from_params
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"initial {sm.wildcards.base}") as log:
     case, with_seed = case_from_params(sm.params.case)
-    params = SchemeParams.from_dict(__import__("json").loads(sm.params.scheme))
+    params = SchemeParams.from_dict(json.loads(sm.params.layout))
     write_initial(case, params, sm.output[0], with_seed=with_seed)
     log.info("wrote %s", sm.output[0])
