@@ -80,6 +80,9 @@ def get_layout_json():
 
 FIGURES = list(FIGURE_NAMES)  # results/figures/{name}.png and .pdf
 
+# the software of every rule for --use-conda (by default the active environment runs the jobs)
+ENV = "../envs/sphcore.yaml"
+
 REFERENCE_FILES = [
     "results/reference/stokes.h5",
     "results/reference/centreline_u.csv",

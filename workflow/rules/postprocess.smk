@@ -32,6 +32,8 @@ rule fields:
     resources:
         mem_mb=1000,
         runtime=10,
+    conda:
+        ENV
     script:
         "../scripts/fields.py"
 
@@ -54,6 +56,8 @@ rule tables:
         code=ANALYSIS_HASH,
     log:
         "logs/tables.log",
+    conda:
+        ENV
     script:
         "../scripts/tables.py"
 
@@ -76,5 +80,7 @@ rule figures:
         code=FIGURES_HASH,
     log:
         "logs/figures.log",
+    conda:
+        ENV
     script:
         "../scripts/figures.py"

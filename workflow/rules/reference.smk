@@ -23,5 +23,7 @@ rule reference:
     resources:
         mem_mb=4000,
         runtime=10,
+    conda:
+        ENV
     script:
         "../scripts/reference.py"

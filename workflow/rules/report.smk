@@ -29,5 +29,7 @@ rule report:
         configfiles=[str(path) for path in workflow.configfiles],
     log:
         "logs/report.log",
+    conda:
+        ENV
     script:
         "../scripts/report.py"

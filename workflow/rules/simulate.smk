@@ -14,6 +14,8 @@ rule initial:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        ENV
     script:
         "../scripts/initial.py"
 
@@ -36,6 +38,8 @@ rule relax:
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
         runtime=config["resources"]["runtime_min_per_run"],
+    conda:
+        ENV
     script:
         "../scripts/relax.py"
 
@@ -59,5 +63,7 @@ rule simulate:
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
         runtime=config["resources"]["runtime_min_per_run"],
+    conda:
+        ENV
     script:
         "../scripts/simulate.py"

@@ -1,6 +1,8 @@
 """Rule fields: one case's SPH fields on the grid and the centrelines against the reference
 -> fields.h5, profiles.csv, metrics.json (see sphcore.analysis for every definition)."""
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.analysis import PostConfig, process_case
 from sphcore.io import read_run
 from sphcore.logs import step_logging

@@ -3,6 +3,7 @@
 
 from pathlib import Path
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 import matplotlib
 
 matplotlib.use("Agg")

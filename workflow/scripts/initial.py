@@ -6,6 +6,8 @@ defaults in the file's ``params`` attribute and play no part in it.
 
 import json
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.logs import step_logging
 from sphcore.params import SchemeParams
 from sphcore.run import write_initial

@@ -3,6 +3,8 @@
 import logging
 from pathlib import Path
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.reference import solve_reference, write_reference
 
 smk = snakemake  # noqa: F821 (injected by Snakemake)

@@ -3,6 +3,8 @@
 
 import json
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.logs import step_logging
 from sphcore.params import SchemeParams
 from sphcore.relax import relax_case

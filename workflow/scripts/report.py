@@ -5,6 +5,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.report import render_report
 
 

@@ -8,6 +8,8 @@ import json
 import os
 from pathlib import Path
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.integrate import SimulationDiverged
 from sphcore.logs import step_logging
 from sphcore.params import SchemeParams

@@ -1,6 +1,8 @@
 """Rule tables: every case's metrics and profiles in one table each, the per-seed summary and
 the check of the paper's conclusions (results/tables/*.csv)."""
 
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+
 from sphcore.analysis import (
     PostConfig,
     evaluate_claims,

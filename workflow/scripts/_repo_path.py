@@ -1,0 +1,10 @@
+"""Makes ``import sphcore`` find this checkout in a job whose environment does not have the
+package installed (a --use-conda environment): Snakemake puts this directory on sys.path, and
+this module appends the repository root after it. An installed sphcore still wins."""
+
+import sys
+from pathlib import Path
+
+_ROOT = str(Path(__file__).resolve().parents[2])
+if _ROOT not in sys.path:
+    sys.path.append(_ROOT)
