@@ -256,7 +256,9 @@ def fig_centreline(profiles: pd.DataFrame, line: str,
 
 def fig_history(curves: Sequence[Mapping[str, Any]],
                 distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
-    """Kinetic energy against time of every case, one panel per distribution.
+    """Kinetic energy against time of every case, one panel per distribution, on a log scale:
+    at 80^2 single particles near the top-right corner flare up to hundreds of U for a few
+    steps, which a linear axis would show as the only feature.
 
     ``curves``: mappings with keys case_id, distribution, n, relaxed, t (t U/L),
     ke (E_k / (rho0 U^2 L^2 / 2)).
@@ -276,6 +278,7 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
                     color=colour[int(c["n"])], lw=1.0, label=str(c["case_id"]))
         ax.set_title(NAMES.get(d, d), fontsize=10)
         ax.set_xlabel("t U/L")
+        ax.set_yscale("log")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
     axes[0, 0].set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")

@@ -83,12 +83,14 @@ CAPTIONS: dict[str, str] = {
         "at the gaps and clumps of the random layout: they are what the scheme has to undo."
     ),
     "fig2_abs_error": (
-        "Absolute velocity error |u_SPH − u_ref|/U at the final time, arranged as Figure 1. "
-        "Look at where the error sits (lid corners, vortex core), whether it shrinks downward "
-        "(finer) and grows to the right (more disorder)."
+        "Absolute error of the velocity magnitude, ||u_SPH| − |u_ref||/U, at the final time, "
+        "arranged as Figure 1 with one colour scale. Look at where the error sits (lid "
+        "corners, vortex core), whether it shrinks downward (finer) and grows to the right "
+        "(more disorder)."
     ),
     "fig3_rel_error": (
-        "Relative velocity error |u_SPH − u_ref|/|u_ref|, arranged as Figure 1. It is large "
+        "Relative error of the velocity magnitude, ||u_SPH| − |u_ref||/|u_ref|, arranged as "
+        "Figure 1 (masked where |u_ref| < 1\u00a0% of U). It is large "
         "wherever the reference speed is small (bottom corners, vortex centre): judge it away "
         "from those points."
     ),
@@ -103,20 +105,25 @@ CAPTIONS: dict[str, str] = {
         "the noise."
     ),
     "fig_history": (
-        "Kinetic energy and maximum speed against time for every case. Look at whether the flow "
-        "has spun up by the final time, and at spikes of max speed (corner particles)."
+        "Kinetic energy of the fluid against time for every case, log scale. Look at whether "
+        "the flow has settled by the final time; the spikes at 80² are single particles near "
+        "the top-right corner flaring up to hundreds of U for a few steps, and random layouts "
+        "start with a burst from the initial disorder."
     ),
     "fig_convergence": (
         "Velocity error against particles per side. Look at the slope and at whether the "
         "distributions separate or collapse as n grows."
     ),
     "fig_relaxation": (
-        "Pre-relaxation of the random layout: energy decay and the layout before and after. "
-        "Look at how far the particles move toward a lattice-like spacing."
+        "Effect of pre-relaxing the random start: centreline profiles of the relaxed case, its "
+        "unrelaxed twin and the regular case at the same resolution, their errors and noise, "
+        "and the kinetic energy of the relaxation (all walls still). Look at whether the "
+        "relaxed curves move toward the regular ones."
     ),
     "fig_reference": (
-        "The Stokes reference (scikit-fem): stream function and velocity. Look at the vortex "
-        "centre above mid-height and the corner eddies."
+        "The Stokes reference (scikit-fem, Taylor–Hood P2/P1): speed |u|/U with streamlines "
+        "and the primary vortex centre marked. Look at the centre above mid-height and the "
+        "slow bottom corners."
     ),
 }
 
