@@ -104,7 +104,6 @@ import dataclasses
 import json
 import logging
 import math
-import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,7 +115,7 @@ import pandas as pd
 from numpy.polynomial import legendre
 from scipy.spatial import cKDTree
 
-from .io import RunData, atomic_path, provenance
+from .io import RunData, atomic_output, provenance
 from .kernels import SUPPORT, cubic_w_array
 
 log = logging.getLogger("sphcore")
@@ -709,20 +708,10 @@ def profile_frame(fields: CaseFields) -> pd.DataFrame:
 # files
 
 
-def _atomic(path: str | Path) -> tuple[Path, Path]:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path, atomic_path(path)
-
-
 def write_csv(df: pd.DataFrame, path: str | Path) -> None:
     """Write a CSV atomically (temporary name, then rename)."""
-    path, tmp = _atomic(path)
-    try:
+    with atomic_output(path) as tmp:
         df.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _jsonable(value: Any) -> Any:
@@ -739,12 +728,8 @@ def _jsonable(value: Any) -> Any:
 
 def write_json(obj: Mapping[str, Any], path: str | Path) -> None:
     """Write a JSON file atomically; non-finite floats become null."""
-    path, tmp = _atomic(path)
-    try:
+    with atomic_output(path) as tmp:
         tmp.write_text(json.dumps(_jsonable(dict(obj)), indent=2, sort_keys=False) + "\n")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_metrics(paths: Iterable[str | Path]) -> pd.DataFrame:
@@ -786,8 +771,7 @@ UNITS = {
 def write_fields(path: str | Path, fields: CaseFields) -> None:
     """Write ``fields.h5`` atomically (layout: ``UNITS`` keys, profiles/<line>/..., particles/,
     history/; root attributes: format, case metadata, config JSON, provenance)."""
-    path, tmp = _atomic(path)
-    try:
+    with atomic_output(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FIELDS_FORMAT
             for k, v in fields.meta.items():
@@ -829,9 +813,6 @@ def write_fields(path: str | Path, fields: CaseFields) -> None:
             f["particles/walls_x_over_L"] = fields.walls_x
             for k, v in fields.history.items():
                 f[f"history/{k}"] = v
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_fields(path: str | Path) -> CaseFields:

@@ -10,7 +10,6 @@ paper's figures use the unrelaxed case of the lowest seed.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import NullFormatter
 
 from .analysis import DISTRIBUTIONS, CaseFields, case_history_curve, loglog_slope
-from .io import atomic_path
+from .io import atomic_output
 
 RESOLUTIONS = (20, 40, 60, 80)
 ABBREV = {"regular": "RE", "pseudorandom": "PR", "random": "RA"}
@@ -426,13 +425,8 @@ def save_figure(fig: Figure, paths: Iterable[str | Path], dpi: int = 200) -> Non
     """Save a figure to each path (format from the suffix), each atomically."""
     for path in paths:
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = atomic_path(path)
-        try:
+        with atomic_output(path) as tmp:
             fig.savefig(tmp, format=path.suffix.lstrip("."), dpi=dpi)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
 
 
 FIGURE_NAMES = (

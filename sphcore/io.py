@@ -17,10 +17,12 @@ path is always whole; its ``status`` says whether the run itself completed.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import hashlib
 import json
 import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -64,9 +66,24 @@ def provenance() -> dict[str, str]:
     }
 
 
-def atomic_path(path: Path) -> Path:
-    """Temporary sibling of ``path`` (same directory, so the final rename is atomic)."""
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+@contextlib.contextmanager
+def atomic_output(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary sibling of ``path`` to write; rename it to ``path`` when the block
+    completes, delete it when the block fails, so a file at ``path`` is always whole."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_atomically(path: str | Path, write: Callable[[Path], Any]) -> None:
+    """``write(tmp)`` to a temporary sibling of ``path``, then rename (see atomic_output)."""
+    with atomic_output(path) as tmp:
+        write(tmp)
 
 
 def _attr(value: Any) -> Any:
@@ -101,39 +118,31 @@ class RunData:
 
 def write_run(path: str | Path, data: RunData) -> None:
     """Write ``data`` to ``path`` atomically (temporary name, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = atomic_path(path)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            for key, value in data.attrs.items():
-                f.attrs[key] = _attr(value)
-            f["initial/x"] = data.initial_x
-            f["initial/v"] = data.initial_v
-            f["walls/x"] = data.walls_x
-            f["walls/v"] = data.walls_v
-            for key, arr in data.final.items():
-                f[f"final/{key}"] = arr
-            snaps = f.create_group("snapshots")
-            for step, arrays in sorted(data.snapshots.items()):
-                g = snaps.create_group(f"{step:06d}")
-                g.attrs["step"] = step
-                if "time" in arrays:
-                    g.attrs["time"] = float(arrays["time"])
-                for key, arr in arrays.items():
-                    if key != "time":
-                        g[key] = arr
-            hist = f.create_group("history")
-            for key, arr in data.history.items():
-                hist[key] = arr
-                unit, desc = HISTORY_META.get(key, ("", ""))
-                hist[key].attrs["unit"] = unit
-                hist[key].attrs["description"] = desc
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_output(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT
+        for key, value in data.attrs.items():
+            f.attrs[key] = _attr(value)
+        f["initial/x"] = data.initial_x
+        f["initial/v"] = data.initial_v
+        f["walls/x"] = data.walls_x
+        f["walls/v"] = data.walls_v
+        for key, arr in data.final.items():
+            f[f"final/{key}"] = arr
+        snaps = f.create_group("snapshots")
+        for step, arrays in sorted(data.snapshots.items()):
+            g = snaps.create_group(f"{step:06d}")
+            g.attrs["step"] = step
+            if "time" in arrays:
+                g.attrs["time"] = float(arrays["time"])
+            for key, arr in arrays.items():
+                if key != "time":
+                    g[key] = arr
+        hist = f.create_group("history")
+        for key, arr in data.history.items():
+            hist[key] = arr
+            unit, desc = HISTORY_META.get(key, ("", ""))
+            hist[key].attrs["unit"] = unit
+            hist[key].attrs["description"] = desc
 
 
 def read_run(path: str | Path, snapshots: bool = True) -> RunData:

@@ -38,7 +38,6 @@ solved one to round-off.
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,6 +61,8 @@ from skfem import (
     condense,
 )
 from skfem.helpers import ddot, div, dot, grad
+
+from .io import write_atomically
 
 __all__ = [
     "CavityField",
@@ -596,17 +597,6 @@ def _line_extremum(
     return float(s[k]), float(values[k])
 
 
-def _replace_atomically(path: Path, write: Any) -> None:
-    """Write via ``write(tmp_path)`` to a temporary name beside ``path``, then rename."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def centrelines(ref: Reference, line_n: int = 101) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Velocity on both centrelines at ``line_n`` equally spaced points, ends included.
 
@@ -747,10 +737,10 @@ def write_reference(
             g.create_dataset("points", data=ref.fem.mesh.p).attrs["units"] = "L"
             g.create_dataset("triangles", data=ref.fem.mesh.t)
 
-    _replace_atomically(out_dir / "stokes.h5", write_h5)
-    _replace_atomically(out_dir / "centreline_u.csv", lambda p: cu.to_csv(p, index=False))
-    _replace_atomically(out_dir / "centreline_v.csv", lambda p: cv.to_csv(p, index=False))
-    _replace_atomically(
+    write_atomically(out_dir / "stokes.h5", write_h5)
+    write_atomically(out_dir / "centreline_u.csv", lambda p: cu.to_csv(p, index=False))
+    write_atomically(out_dir / "centreline_v.csv", lambda p: cv.to_csv(p, index=False))
+    write_atomically(
         out_dir / "summary.json",
         lambda p: p.write_text(json.dumps(summ, indent=2, sort_keys=False) + "\n"),
     )

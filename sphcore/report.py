@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
+from .io import read_run, source_hash, write_atomically
 from .params import SchemeParams
 
 log = logging.getLogger(__name__)
@@ -620,8 +621,6 @@ def relaxation_section(relax_files: Mapping[str, PathLike], metrics: pd.DataFram
                        config: Mapping[str, Any], rules: Mapping[str, str],
                        digits: int, notes: list[str]) -> dict[str, Any]:
     """What the relaxation did (steps, energy decay, stop reason) and its effect on metrics."""
-    from .io import read_run
-
     runs = []
     for case, path in relax_files.items():
         entry: dict[str, Any] = {"case": case, "path": str(path), "error": "", "table": None}
@@ -780,8 +779,6 @@ def config_yaml(config: Mapping[str, Any]) -> str:
 def provenance_section(config: Mapping[str, Any], config_files: Sequence[PathLike],
                        repo_dir: PathLike | None) -> dict[str, Any]:
     """Everything needed to rerun this report's study exactly."""
-    from .io import source_hash
-
     text = config_yaml(config)
     files = []
     for path in config_files:
@@ -943,17 +940,6 @@ def render_html(context: Mapping[str, Any], template: PathLike = DEFAULT_TEMPLAT
     return env.get_template(template.name).render(**context, css=css_text)
 
 
-def _atomic_write(path: Path, write: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def write_pdf(html_text: str, out_pdf: PathLike, base_url: PathLike | None = None) -> None:
     """Render ``html_text`` to an A4 PDF with WeasyPrint (atomically)."""
     # WeasyPrint logs its progress (already on import) and every unsupported CSS property;
@@ -963,7 +949,7 @@ def write_pdf(html_text: str, out_pdf: PathLike, base_url: PathLike | None = Non
     import weasyprint
 
     doc = weasyprint.HTML(string=html_text, base_url=str(base_url or ROOT))
-    _atomic_write(Path(out_pdf), lambda tmp: doc.write_pdf(str(tmp)))
+    write_atomically(Path(out_pdf), lambda tmp: doc.write_pdf(str(tmp)))
 
 
 def render_report(
@@ -991,7 +977,7 @@ def render_report(
         benchmarks_dir=benchmarks_dir, repo_dir=repo_dir,
     )
     text = render_html(context, template)
-    _atomic_write(Path(out_html), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    write_atomically(Path(out_html), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     for note in context["notes"]:
         log.info("report note: %s", note)
     if out_pdf is not None:

@@ -18,7 +18,6 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 from scipy.optimize import brentq
 
-from sphcore import reference as refmod
 from sphcore.reference import (
     DEFAULT_GRADING,
     DEFAULT_N_CELLS,
@@ -325,19 +324,9 @@ def test_load_reference_round_trip(ref, written):
     np.testing.assert_allclose(loaded.velocity(np.array([[0.5, 1.0]])), [[1.0, 0.0]])
 
 
-def test_atomic_write_leaves_nothing_on_failure(tmp_path):
-    target = tmp_path / "stokes.h5"
+def test_snakemake_script(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(SCRIPT.parent))  # as Snakemake does for a local script
 
-    def failing(tmp: Path) -> None:
-        tmp.write_text("half")
-        raise RuntimeError("killed")
-
-    with pytest.raises(RuntimeError):
-        refmod._replace_atomically(target, failing)
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_snakemake_script(tmp_path):
     class Params(SimpleNamespace):
         def items(self):
             return vars(self).items()

@@ -26,6 +26,7 @@ rule report:
     params:
         # the report block only shapes the report; listed so that changing it reruns this rule
         options=config.get("report", {}),
+        code=source_hash(("report",)),
         configfiles=[str(path) for path in workflow.configfiles],
     log:
         "logs/report.log",
