@@ -158,3 +158,13 @@ def test_one_case_through_a_cluster_executor(tmp_path: Path) -> None:
         assert f.attrs["status"] == "complete"
     # each job ran as its own detached process through the submit script
     assert len(list((wd / "logs/local-cluster").glob("*.out"))) == 2
+
+
+def test_several_seeds_run_each_random_case_once_per_seed(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, {"study": {"seeds": [1, 2]}})
+    jobs = planned_jobs(wd, "all")
+    # regular once (no randomness), pseudorandom and random twice each, two relaxed twins
+    assert jobs["simulate"] == 4 + 2 * 4 + 2 * 4 + 2
+    assert jobs["relax"] == 2
+    assert planned_jobs(wd, "results/runs/random_60_s2_relaxed/run.h5") == {
+        "initial": 1, "relax": 1, "simulate": 1}
