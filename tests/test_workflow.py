@@ -168,3 +168,16 @@ def test_several_seeds_run_each_random_case_once_per_seed(tmp_path: Path) -> Non
     assert jobs["relax"] == 2
     assert planned_jobs(wd, "results/runs/random_60_s2_relaxed/run.h5") == {
         "initial": 1, "relax": 1, "simulate": 1}
+
+
+def test_diverged_run_fails_its_job_and_keeps_the_last_state_aside(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, deep_update(yaml.safe_load(yaml.safe_dump(TINY)),
+                                            {"numerics": {"dt": 5e-2}}))
+    res = snakemake(wd, "-j1", "results/runs/random_8/run.h5", check=False)
+    assert res.returncode != 0
+    text = res.stdout + res.stderr
+    assert "simulate random_8 failed" in text and "diverged at step" in text
+    run_dir = wd / "results/runs/random_8"
+    assert not (run_dir / "run.h5").exists()  # nothing downstream mistakes it for a result
+    with h5py.File(run_dir / "run.diverged.h5") as f:
+        assert f.attrs["status"] == "diverged"
