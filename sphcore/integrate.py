@@ -115,7 +115,7 @@ def _advance(x, v, rho, p, e, mass, n_fluid, h, rho0, c, eta, r0, wall_d, p1, p2
         ws, dmin = evaluate(x, vv, rho, p, mass, n_fluid, h, rho0, c, eta, r0, wall_d, p1, p2,
                             xsph_eps, ws, a, av, de, eps)
         kick = 0.5 * dt if is_first else dt
-        code = 0
+        code = FAIL_NONE
         bad = -1
         for i in range(n_fluid):
             vx = v[i, 0] + kick * a[i, 0] + av[i, 0]
@@ -124,18 +124,18 @@ def _advance(x, v, rho, p, e, mass, n_fluid, h, rho0, c, eta, r0, wall_d, p1, p2
             py = x[i, 1] + dt * vy
             if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(vx)
                     and math.isfinite(vy)):
-                code = 1
+                code = FAIL_NONFINITE
                 bad = i
                 break
             if px < 0.0 or px > length or py < 0.0 or py > length:
-                code = 2
+                code = FAIL_LEFT
                 bad = i
                 break
             vn[i, 0] = vx
             vn[i, 1] = vy
             xn[i, 0] = px
             xn[i, 1] = py
-        if code != 0:
+        if code != FAIL_NONE:
             for i in range(nt):
                 rho[i] = rho_keep[i]
                 p[i] = p_keep[i]

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
-import hashlib
 import json
 import os
 from collections.abc import Callable, Iterator
@@ -32,28 +31,13 @@ import numpy as np
 
 from . import __version__
 from .integrate import HISTORY_FIELDS as HISTORY_META
+from .sources import SOLVER_MODULES, source_hash
 
 FORMAT = "sphcore-run/1"
 
 
-# The modules whose code decides a run's numbers: a change to any of them must rerun the runs.
-SOLVER_MODULES = ("cavity", "integrate", "kernels", "neighbours", "params", "particles", "relax",
-                  "run", "scheme")
-
-
-def source_hash(modules: tuple[str, ...] | None = None) -> str:
-    """sha256 over sphcore's .py sources (names and contents), first 16 hex digits.
-
-    ``modules`` restricts it to those module names (e.g. SOLVER_MODULES); None hashes them all.
-    """
-    root = Path(__file__).resolve().parent
-    digest = hashlib.sha256()
-    for path in sorted(root.glob("*.py")):
-        if modules is not None and path.stem not in modules:
-            continue
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+__all__ = ["SOLVER_MODULES", "RunData", "atomic_output", "provenance", "read_run",
+           "source_hash", "write_atomically", "write_run"]
 
 
 def provenance() -> dict[str, str]:
