@@ -126,8 +126,7 @@ def find_neighbours(x: np.ndarray, radius: float, lo: float, hi: float,
     n = x.shape[0]
     cnt = np.zeros(n, np.int64)
     while True:
-        # int32 rows, as the solver's: one specialisation per parallel kernel (numba's cache
-        # has mixed up the parallel parts of several specialisations of one function)
+        # int32 rows, as the solver's: one compiled specialisation serves both
         nbr = np.empty((n, cap), np.int32)
         dist = np.empty((n, cap))
         need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)
