@@ -1,8 +1,8 @@
 """The SPH equations of the paper's solver (Liu & Liu's shear-cavity code), as Numba kernels.
 
 Every loop is a gather loop: particle i sums over its own neighbour row and writes only its own
-entries, so results do not depend on the thread count. Notation as in docs/formulation.md: x_ij = x_i -
-x_j, v_ji = v_j - v_i, grad = gradient with respect to x_i, all SI.
+entries, so results do not depend on the thread count. Notation as in docs/formulation.md:
+x_ij = x_i - x_j, v_ji = v_j - v_i, grad = gradient with respect to x_i, all SI.
 
 One evaluation (``evaluate``): reset walls (rho0, p = c^2 rho0) -> normalised summation density
 -> EOS p = c^2 rho -> strain rate eps -> fluid accelerations (pa_sph = 2 momentum + one-sided
