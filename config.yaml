@@ -10,6 +10,9 @@ study:
   jitter: 0.3              # pseudo-random shift per coordinate, fraction of the spacing L/n
   boundary: reflect        # pseudo-random shifts mirrored to keep L/(2n) off the walls ("none":
                            # the literal reading, whose boundary rows explode in step 1)
+  on_divergence: fail      # a diverged run: fail (stop, keep run.diverged.h5) or record (keep
+                           # run.h5 with status "diverged"; tables count it, claims and figures
+                           # leave it out) - useful with several seeds
 
 physics:                   # SI units
   length: 1.0e-3           # cavity side L [m]

@@ -882,8 +882,8 @@ def process_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig,
 
 def metrics_summary(metrics: pd.DataFrame) -> pd.DataFrame:
     """Mean and sample std (ddof = 1; NaN with a single seed) of every numeric metric per
-    (distribution, n, relaxed), with ``n_seeds`` and ``n_complete``. Columns ``{m}_mean``,
-    ``{m}_std``."""
+    (distribution, n, relaxed) over the complete runs, with ``n_seeds`` (all runs) and
+    ``n_complete``. Columns ``{m}_mean``, ``{m}_std``."""
     keys = ["distribution", "n", "relaxed"]
     if metrics.empty:
         return pd.DataFrame(columns=[*keys, "n_seeds", "n_complete"])
@@ -896,8 +896,10 @@ def metrics_summary(metrics: pd.DataFrame) -> pd.DataFrame:
                                                                      index=metrics.index)
     out["n_complete"] = (status == "complete").groupby([metrics[k] for k in keys],
                                                        sort=False).sum()
-    mean = g[numeric].mean().add_suffix("_mean")
-    std = g[numeric].std(ddof=1).add_suffix("_std")
+    # a diverged run's last state says nothing about the flow: statistics over complete runs
+    done = metrics[status == "complete"].groupby(keys, sort=False)
+    mean = done[numeric].mean().add_suffix("_mean")
+    std = done[numeric].std(ddof=1).add_suffix("_std")
     cols = [c for m in numeric for c in (f"{m}_mean", f"{m}_std")]
     out = pd.concat([out, mean, std], axis=1)[["n_seeds", "n_complete", *cols]]
     return sort_cases(out.reset_index().assign(seed=0)).drop(columns="seed")

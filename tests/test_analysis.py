@@ -242,6 +242,15 @@ def test_summary_std_is_nan_with_one_seed_and_finite_with_two():
                                                                    "relaxed"]
 
 
+def test_summary_statistics_leave_diverged_runs_out():
+    rows = [{"case_id": f"random_80_s{s}", "distribution": "random", "n": 80, "seed": s,
+             "relaxed": False, "status": st, "rms_abs_error_over_U": e}
+            for s, st, e in ((1, "complete", 0.1), (2, "diverged", 50.0), (3, "complete", 0.3))]
+    row = A.metrics_summary(pd.DataFrame(rows)).iloc[0]
+    assert row["n_seeds"] == 3 and row["n_complete"] == 2
+    assert row["rms_abs_error_over_U_mean"] == pytest.approx(0.2)
+
+
 # --------------------------------------------------------------------------------------------
 # claims
 

@@ -181,3 +181,12 @@ def test_diverged_run_fails_its_job_and_keeps_the_last_state_aside(tmp_path: Pat
     assert not (run_dir / "run.h5").exists()  # nothing downstream mistakes it for a result
     with h5py.File(run_dir / "run.diverged.h5") as f:
         assert f.attrs["status"] == "diverged"
+
+
+def test_diverged_run_can_be_recorded_instead(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, deep_update(yaml.safe_load(yaml.safe_dump(TINY)), {
+        "numerics": {"dt": 5e-2}, "study": {"on_divergence": "record"}}))
+    snakemake(wd, "-j1", "results/runs/random_8/run.h5")
+    with h5py.File(wd / "results/runs/random_8/run.h5") as f:
+        assert f.attrs["status"] == "diverged"  # a whole file whose status says what happened
+    assert "recorded" in (wd / "logs/simulate/random_8.log").read_text()

@@ -49,6 +49,14 @@ properties:
         type: string
         enum: [reflect, none]
         default: reflect
+      on_divergence:
+        description: >
+          a diverged run stops the workflow (fail; its last state kept as run.diverged.h5) or is
+          recorded as run.h5 with status "diverged" (record), counted in the tables and left out
+          of claims and figures
+        type: string
+        enum: [fail, record]
+        default: fail
   physics:
     type: object
     additionalProperties: false

@@ -19,9 +19,16 @@ from sphcore.reference import load_reference  # noqa: E402
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "figures") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
-    cases = [read_fields(p) for p in sm.input.fields]
+    # a diverged run (study.on_divergence: record) shows its last state, not a flow: leave it out
+    cases = [c for c in (read_fields(p) for p in sm.input.fields)
+             if c.meta.get("status") == "complete"]
     metrics = pd.read_csv(sm.input.metrics)
+    done = set(metrics.loc[metrics["status"] == "complete", "case_id"])
+    for case in sorted(set(metrics["case_id"]) - done):
+        log.warning("%s did not complete: left out of the figures", case)
+    metrics = metrics[metrics["case_id"].isin(done)]
     profiles = pd.read_csv(sm.input.profiles)
+    profiles = profiles[profiles["case_id"].isin(done)]
     ref = load_reference(sm.input.reference)
     reference = (*reference_grid(ref.velocity, 100), (ref.vortex_x, ref.vortex_y))
     relax_curves = {}
