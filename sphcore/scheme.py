@@ -24,7 +24,7 @@ from numba import njit, prange
 from .kernels import cubic_pair, cubic_sigma, cubic_w
 from .neighbours import find_neighbours_into
 
-SKIN = 0.4  # Verlet skin in units of h: candidates within 2h + skin, rebuilt after skin/2
+SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin, rebuilt after skin/2
 
 
 @njit(cache=True, parallel=True)
