@@ -115,7 +115,7 @@ import pandas as pd
 from numpy.polynomial import legendre
 from scipy.spatial import cKDTree
 
-from .io import RunData, atomic_output, provenance
+from .io import RunData, atomic_output, open_checked, provenance
 from .kernels import SUPPORT, cubic_w_array
 
 log = logging.getLogger("sphcore")
@@ -817,13 +817,7 @@ def write_fields(path: str | Path, fields: CaseFields) -> None:
 
 def read_fields(path: str | Path) -> CaseFields:
     """Read a ``fields.h5`` written by ``write_fields``."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"fields file {path} does not exist; run the fields step first")
-    with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != FIELDS_FORMAT:
-            raise ValueError(f"{path} is not a {FIELDS_FORMAT} file")
-        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+    with open_checked(path, FIELDS_FORMAT, "fields", "fields") as (f, attrs):
         cfg = PostConfig.from_dict(json.loads(attrs.pop("config")))
         meta = {k: attrs[k] for k in json.loads(attrs["meta_keys"])}
         for k in ("averaged_steps", "averaged_times_s"):

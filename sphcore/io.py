@@ -36,7 +36,7 @@ from .sources import SOLVER_MODULES, source_hash
 FORMAT = "sphcore-run/1"
 
 
-__all__ = ["SOLVER_MODULES", "RunData", "atomic_output", "provenance", "read_run",
+__all__ = ["SOLVER_MODULES", "RunData", "atomic_output", "open_checked", "provenance", "read_run",
            "source_hash", "write_atomically", "write_run"]
 
 
@@ -129,15 +129,24 @@ def write_run(path: str | Path, data: RunData) -> None:
             hist[key].attrs["description"] = desc
 
 
-def read_run(path: str | Path, snapshots: bool = True) -> RunData:
-    """Read a run file; raises ValueError naming the file when it is not a sphcore run."""
+@contextlib.contextmanager
+def open_checked(path: str | Path, fmt: str, kind: str,
+                 step: str) -> Iterator[tuple[h5py.File, dict[str, Any]]]:
+    """Open an HDF5 output of this project for reading, with its root attributes as Python
+    values; a missing file or another format is one clear error naming the file and the step
+    that makes it."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"run file {path} does not exist; run the simulate step first")
+        raise FileNotFoundError(f"{kind} file {path} does not exist; run the {step} step first")
     with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != FORMAT:
-            raise ValueError(f"{path} is not a {FORMAT} file (format = {f.attrs.get('format')!r})")
-        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        if f.attrs.get("format") != fmt:
+            raise ValueError(f"{path} is not a {fmt} file (format = {f.attrs.get('format')!r})")
+        yield f, {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+
+
+def read_run(path: str | Path, snapshots: bool = True) -> RunData:
+    """Read a run file; raises ValueError naming the file when it is not a sphcore run."""
+    with open_checked(path, FORMAT, "run", "simulate") as (f, attrs):
         snaps = {}
         if snapshots:
             for name, g in f["snapshots"].items():
