@@ -1036,35 +1036,42 @@ def _claim_order(groups: _Groups, cfg: PostConfig, cid: int) -> dict[str, Any]:
     return _row(cid, NOISE_METRIC, values, threshold, _verdict(answers))
 
 
+def _error_ratios(groups: _Groups, cid: int, n_lo: int, n_hi: int, worse: str,
+                  ratio: float, threshold: str):
+    """Error of the ``worse`` resolution over the other one, per distribution: (values,
+    answers, ratios), or an inconclusive row when a case is missing."""
+    missing = groups.missing([(d, n, False) for d in DISTRIBUTIONS for n in (n_lo, n_hi)])
+    if missing:
+        return _row(cid, ERROR_METRIC, [], threshold, "inconclusive",
+                    _missing_note(groups, missing))
+    values, answers, ratios = [], [], {}
+    for d in DISTRIBUTIONS:
+        lo, hi = groups.stat(ERROR_METRIC, d, n_lo), groups.stat(ERROR_METRIC, d, n_hi)
+        a, b = (lo, hi) if worse == n_lo else (hi, lo)
+        ratios[d] = a.mean / b.mean
+        values.append(f"{_fmt(f'{d}_{n_lo}', lo)}, {_fmt(f'{d}_{n_hi}', hi)} "
+                      f"(ratio {ratios[d]:.3g})")
+        answers.append(_compare(a, b, ratio))
+    return values, answers, ratios
+
+
 def _claim_coarse(groups: _Groups, cfg: PostConfig) -> dict[str, Any]:
     threshold = (f"error(20)/error(40) > {cfg.claim_clear_ratio:g} for every distribution "
                  "(beyond the seed spread)")
-    missing = groups.missing([(d, n, False) for d in DISTRIBUTIONS for n in (20, 40)])
-    if missing:
-        return _row(3, ERROR_METRIC, [], threshold, "inconclusive",
-                    _missing_note(groups, missing))
-    values, answers = [], []
-    for d in DISTRIBUTIONS:
-        a, b = groups.stat(ERROR_METRIC, d, 20), groups.stat(ERROR_METRIC, d, 40)
-        values.append(f"{_fmt(f'{d}_20', a)}, {_fmt(f'{d}_40', b)} "
-                      f"(ratio {a.mean / b.mean:.3g})")
-        answers.append(_compare(a, b, cfg.claim_clear_ratio))
+    out = _error_ratios(groups, 3, 20, 40, 20, cfg.claim_clear_ratio, threshold)
+    if isinstance(out, dict):
+        return out
+    values, answers, _ = out
     return _row(3, ERROR_METRIC, values, threshold, _verdict(answers))
 
 
 def _claim_fine(groups: _Groups, cfg: PostConfig) -> dict[str, Any]:
     threshold = (f"error(80)/error(60) > {cfg.claim_worse_ratio:g} for every distribution "
                  "(beyond the seed spread), and the ratio of random the largest")
-    missing = groups.missing([(d, n, False) for d in DISTRIBUTIONS for n in (60, 80)])
-    if missing:
-        return _row(4, ERROR_METRIC, [], threshold, "inconclusive",
-                    _missing_note(groups, missing))
-    values, answers, ratios = [], [], {}
-    for d in DISTRIBUTIONS:
-        a, b = groups.stat(ERROR_METRIC, d, 80), groups.stat(ERROR_METRIC, d, 60)
-        ratios[d] = a.mean / b.mean
-        values.append(f"{_fmt(f'{d}_60', b)}, {_fmt(f'{d}_80', a)} (ratio {ratios[d]:.3g})")
-        answers.append(_compare(a, b, cfg.claim_worse_ratio))
+    out = _error_ratios(groups, 4, 60, 80, 80, cfg.claim_worse_ratio, threshold)
+    if isinstance(out, dict):
+        return out
+    values, answers, ratios = out
     especially = all(ratios["random"] >= r for r in ratios.values())
     answers.append("yes" if especially else "no")
     note = "" if especially else "the ratio of random is not the largest"

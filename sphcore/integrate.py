@@ -208,7 +208,7 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     # work in cell order: neighbours then sit close in memory, which matters for random layouts
     order = spatial_order(particles)
-    state = _permuted(particles, order)
+    state = particles.take(order)
     back = np.argsort(order)
     nf = state.n_fluid
     a = np.zeros((state.n_total, 2))
@@ -255,7 +255,7 @@ def simulate(particles: Particles, params: SchemeParams, steps: int | None = Non
         message = (f"diverged at step {done + 1} (t = {(done + 1) * params.dt:.6g} s): "
                    f"{why} (fluid particle {order[bad]}); kept the state after step {done}")
         log.error("%s: %s", label, message)
-    return RunResult(_permuted(state, back), done, status, message,
+    return RunResult(state.take(back), done, status, message,
                      _history(hist[:done], history_every), snapshots, wall)
 
 
@@ -268,12 +268,6 @@ def spatial_order(particles: Particles) -> np.ndarray:
     key = c[:, 1] * (int(c[:, 0].max()) + 1) + c[:, 0]
     fluid = np.argsort(key, kind="stable")
     return np.concatenate([fluid, np.arange(nf, particles.n_total)])
-
-
-def _permuted(p: Particles, order: np.ndarray) -> Particles:
-    return Particles(p.x[order].copy(), p.v[order].copy(), p.rho[order].copy(),
-                     p.p[order].copy(), p.e[order].copy(), p.mass[order].copy(), p.n_fluid, p.h,
-                     p.spacing)
 
 
 def _snapshot(state: Particles, back: np.ndarray) -> dict[str, np.ndarray]:

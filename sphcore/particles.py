@@ -34,9 +34,10 @@ class Particles:
     def n_wall(self) -> int:
         return self.n_total - self.n_fluid
 
-    def copy(self) -> Particles:
-        return Particles(self.x.copy(), self.v.copy(), self.rho.copy(), self.p.copy(),
-                         self.e.copy(), self.mass.copy(), self.n_fluid, self.h, self.spacing)
+    def take(self, order: np.ndarray) -> Particles:
+        """A copy with the particles in ``order`` (a permutation that keeps walls last)."""
+        return Particles(self.x[order], self.v[order], self.rho[order], self.p[order],
+                         self.e[order], self.mass[order], self.n_fluid, self.h, self.spacing)
 
 
 def cavity_particles(fluid_x: np.ndarray, n: int, params: SchemeParams,

@@ -13,10 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .integrate import simulate
+from .integrate import SimulationDiverged, simulate
 from .io import RunData, write_run
 from .params import CaseSpec, SchemeParams
-from .particles import cavity_particles
 from .run import case_id, initial_particles, result_to_run_data, start_positions
 
 log = logging.getLogger("sphcore")
@@ -38,8 +37,7 @@ def relax_case(case: CaseSpec, params: SchemeParams, out: str | Path, *,
         raise ValueError(f"relaxation needs 1 <= min_steps <= max_steps, got {min_steps}, "
                          f"{max_steps}")
     fluid_x = None if initial_file is None else start_positions(initial_file)
-    start = initial_particles(case, params, fluid_x)
-    still = cavity_particles(start.x[: start.n_fluid], case.n, params, lid_speed=0.0)
+    still = initial_particles(case, params, fluid_x, lid_speed=0.0)
     run_params = params.replace(steps=max_steps)
 
     def settled(step: int, history: dict[str, np.ndarray]) -> bool:
@@ -67,8 +65,6 @@ def relax_case(case: CaseSpec, params: SchemeParams, out: str | Path, *,
     data = result_to_run_data(result, still, case, run_params, cid, extra)
     write_run(out, data)
     if result.status != "complete":
-        from .integrate import SimulationDiverged
-
         raise SimulationDiverged(f"{cid} relaxation: {result.message}")
     log.info("%s: relaxed in %d steps, kinetic energy %.3g -> %.3g J/m (%s)", cid,
              result.steps_done, peak, final, reason)

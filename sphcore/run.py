@@ -35,9 +35,10 @@ def case_id(case: CaseSpec, relaxed: bool = False, with_seed: bool = False) -> s
     return out
 
 
-def initial_particles(case: CaseSpec, params: SchemeParams,
-                      fluid_x: np.ndarray | None = None) -> Particles:
-    """Particles of a case; ``fluid_x`` [m] replaces the generated layout (relaxed starts)."""
+def initial_particles(case: CaseSpec, params: SchemeParams, fluid_x: np.ndarray | None = None,
+                      lid_speed: float | None = None) -> Particles:
+    """Particles of a case; ``fluid_x`` [m] replaces the generated layout (relaxed starts),
+    ``lid_speed`` [m/s] the configured one (0 for pre-relaxation)."""
     if fluid_x is None:
         fluid_x = fluid_layout(case, params.length)
     if fluid_x.shape != (case.n * case.n, 2):
@@ -46,7 +47,7 @@ def initial_particles(case: CaseSpec, params: SchemeParams,
     inside = (fluid_x > 0).all() and (fluid_x < params.length).all()
     if not inside:
         raise ValueError("initial fluid positions must lie strictly inside the cavity (0, L)^2")
-    return cavity_particles(fluid_x, case.n, params)
+    return cavity_particles(fluid_x, case.n, params, lid_speed=lid_speed)
 
 
 def result_to_run_data(result: RunResult, initial: Particles, case: CaseSpec,
@@ -99,13 +100,11 @@ def write_initial(case: CaseSpec, params: SchemeParams, out: str | Path,
     """Write a case's initial state as a run file with zero steps (status "complete"), so that
     ``run_case(initial_file=...)`` and plots read it like any other state."""
     particles = initial_particles(case, params)
-    nf = particles.n_fluid
     result = RunResult(particles, 0, "complete", "initial state, no steps", {
         name: np.empty(0) for name in HISTORY_FIELDS})
     cid = case_id(case, relaxed=relaxed, with_seed=with_seed)
     data = result_to_run_data(result, particles, case, params, cid, {"stage": "initial"})
     data.attrs["steps"] = 0
-    data.final["x"] = particles.x[:nf].copy()
     write_run(out, data)
     return data
 
