@@ -20,11 +20,16 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from sphcore.cavity import fluid_layout
-from sphcore.integrate import simulate
-from sphcore.io import source_hash
+from sphcore.cavity.case import cavity_particles
+from sphcore.cavity.layouts import fluid_layout
 from sphcore.params import CaseSpec, SchemeParams
-from sphcore.particles import cavity_particles
+from sphcore.schemes import get_scheme
+from sphcore.solver.loop import simulate as run_scheme
+from sphcore.sources import source_hash
+
+
+def simulate(state, params, **kwargs):
+    return run_scheme(state, get_scheme(params.scheme), params, **kwargs)
 
 
 def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -> dict:

@@ -13,9 +13,9 @@ from .sources import source_hash as _source_hash
 __version__ = "0.1.0"
 
 # Numba's cache checks only the timestamp of the file a function is defined in, not of the
-# functions it calls in other files: after an edit of scheme.py the cached run loop in
-# integrate.py would keep the old code (and has crashed). Keying the cache directory on the
-# hash of every file with compiled code makes any edit recompile everything that depends on it.
+# functions it calls in other files: after an edit of one compiled module, a cached caller in
+# another would keep the old code (and has crashed). Keying the cache directory on the hash of
+# every file with compiled code makes any edit recompile everything that depends on it.
 if "NUMBA_CACHE_DIR" not in _os.environ:
     _cache_root = _Path(_os.environ.get("XDG_CACHE_HOME", _Path.home() / ".cache"))
     _os.environ["NUMBA_CACHE_DIR"] = str(

@@ -1,4 +1,4 @@
-"""HDF5 run files (format "sphcore-run/1") and provenance.
+"""HDF5 run files (format "sphcore-run/1"), atomic writes, output checks and provenance.
 
 Layout (all arrays SI, float64; N = fluid particles, W = wall particles):
   /                 attributes: format, case_id, distribution, n, seed, jitter, scheme, dt, steps,
@@ -12,7 +12,9 @@ Layout (all arrays SI, float64; N = fluid particles, W = wall particles):
   snapshots/<step:06d>/{x,v,rho,p}   attribute step, time
   history/<quantity>         1-D, attribute unit and description
 The file is written under a temporary name and renamed when complete, so a file at the final
-path is always whole; its ``status`` says whether the run itself completed.
+path is always whole; its ``status`` says whether the run itself completed. Arrays of more than
+a few elements carry HDF5's fletcher32 checksum, verified on every read, so damaged bytes are an
+error naming the file, not numbers to analyse.
 """
 
 from __future__ import annotations
@@ -30,14 +32,15 @@ import h5py
 import numpy as np
 
 from . import __version__
-from .integrate import HISTORY_FIELDS as HISTORY_META
+from .records import HISTORY_FIELDS as HISTORY_META
 from .sources import SOLVER_MODULES, source_hash
 
 FORMAT = "sphcore-run/1"
+CHECKSUM_MIN_SIZE = 16  # datasets with at least this many elements carry a fletcher32 checksum
 
 
-__all__ = ["SOLVER_MODULES", "RunData", "atomic_output", "open_checked", "provenance", "read_run",
-           "source_hash", "write_atomically", "write_run"]
+class DamagedFile(ValueError):
+    """A project file that exists but cannot be read whole (truncated, garbled, not HDF5)."""
 
 
 def provenance() -> dict[str, str]:
@@ -48,6 +51,52 @@ def provenance() -> dict[str, str]:
         "solver_hash": source_hash(SOLVER_MODULES),
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(path: str | Path) -> list[Path]:
+    """Delete the temporary siblings ``.{name}.tmp-PID`` of ``path`` whose writer is no longer
+    running (a killed write); returns what was removed."""
+    path = Path(path)
+    removed = []
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        pid = tmp.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
+
+
+def prepare_output(path: str | Path, also_remove: list[Path] | None = None) -> Path:
+    """Check before any long computation that ``path`` can be written (not a directory, its
+    folder creatable and writable), and clear what an earlier attempt left there: stale
+    temporaries and the files in ``also_remove`` (e.g. run.diverged.h5)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"output {path} is a directory; give a file name such as "
+                         f"{path / 'run.h5'}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        probe.touch()
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"output {path} cannot be written ({err.strerror}); choose a "
+                         "writable folder") from None
+    remove_stale_temporaries(path)
+    for old in also_remove or []:
+        if Path(old).exists():
+            Path(old).unlink()
+    return path
 
 
 @contextlib.contextmanager
@@ -100,18 +149,35 @@ class RunData:
         return self.attrs.get("status") == "complete"
 
 
+def quarantine(path: str | Path) -> Path:
+    """Rename a damaged file to ``{stem}.damaged{suffix}`` beside it (replacing an older one)
+    so that the step that makes it runs again; returns the new path."""
+    path = Path(path)
+    aside = path.with_name(f"{path.stem}.damaged{path.suffix}")
+    os.replace(path, aside)
+    return aside
+
+
+def put(group: h5py.Group, name: str, arr: Any) -> h5py.Dataset:
+    """Create dataset ``name``; arrays of CHECKSUM_MIN_SIZE elements or more get fletcher32."""
+    arr = np.asarray(arr)
+    if arr.size >= CHECKSUM_MIN_SIZE:
+        return group.create_dataset(name, data=arr, fletcher32=True, chunks=True)
+    return group.create_dataset(name, data=arr)
+
+
 def write_run(path: str | Path, data: RunData) -> None:
     """Write ``data`` to ``path`` atomically (temporary name, then rename)."""
     with atomic_output(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = FORMAT
         for key, value in data.attrs.items():
             f.attrs[key] = _attr(value)
-        f["initial/x"] = data.initial_x
-        f["initial/v"] = data.initial_v
-        f["walls/x"] = data.walls_x
-        f["walls/v"] = data.walls_v
+        put(f, "initial/x", data.initial_x)
+        put(f, "initial/v", data.initial_v)
+        put(f, "walls/x", data.walls_x)
+        put(f, "walls/v", data.walls_v)
         for key, arr in data.final.items():
-            f[f"final/{key}"] = arr
+            put(f, f"final/{key}", arr)
         snaps = f.create_group("snapshots")
         for step, arrays in sorted(data.snapshots.items()):
             g = snaps.create_group(f"{step:06d}")
@@ -120,10 +186,10 @@ def write_run(path: str | Path, data: RunData) -> None:
                 g.attrs["time"] = float(arrays["time"])
             for key, arr in arrays.items():
                 if key != "time":
-                    g[key] = arr
+                    put(g, key, arr)
         hist = f.create_group("history")
         for key, arr in data.history.items():
-            hist[key] = arr
+            put(hist, key, arr)
             unit, desc = HISTORY_META.get(key, ("", ""))
             hist[key].attrs["unit"] = unit
             hist[key].attrs["description"] = desc
@@ -138,10 +204,26 @@ def open_checked(path: str | Path, fmt: str, kind: str,
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{kind} file {path} does not exist; run the {step} step first")
-    with h5py.File(path, "r") as f:
+    if path.is_dir():
+        raise ValueError(f"{path} is a directory, not a {kind} file ({fmt})")
+    if not h5py.is_hdf5(path):
+        raise DamagedFile(f"{path} is not a readable HDF5 {kind} file (truncated, damaged or "
+                          f"another kind of file); rerun the {step} step that makes it, e.g. "
+                          f"snakemake -R {step} {path}")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as err:
+        raise DamagedFile(f"{path} cannot be opened as HDF5 ({err}); rerun the {step} step "
+                          "that makes it") from None
+    with f:
         if f.attrs.get("format") != fmt:
             raise ValueError(f"{path} is not a {fmt} file (format = {f.attrs.get('format')!r})")
-        yield f, {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        try:
+            yield f, attrs
+        except (OSError, KeyError) as err:
+            raise DamagedFile(f"{path} is damaged ({err}); rerun the {step} step that makes "
+                              f"it, e.g. snakemake -R {step} {path}") from None
 
 
 def read_run(path: str | Path, snapshots: bool = True) -> RunData:

@@ -1,4 +1,5 @@
-"""Logging for workflow steps: everything to the step's log file, failures as one sentence."""
+"""Logging for workflow steps: everything to the step's log file, an expected failure as one
+sentence naming the step and the log."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from .integrate import SimulationDiverged
+from .records import SimulationDiverged
 
 
 @contextlib.contextmanager

@@ -8,22 +8,38 @@ from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
-# The modules whose code decides a run's numbers: a change to any of them must rerun the runs.
-SOLVER_MODULES = ("cavity", "integrate", "kernels", "neighbours", "params", "particles", "relax",
-                  "run", "scheme")
-# The modules holding Numba-compiled code (the compiled-code cache is keyed on them).
-JIT_MODULES = ("integrate", "kernels", "neighbours", "scheme")
+# The parts whose code decides a run's numbers: a change to any of them must rerun the runs.
+# A name is a module ("params") or a sub-package ("solver": every module in it).
+SOLVER_MODULES = ("params", "records", "solver", "schemes", "cavity")
+# The parts holding Numba-compiled code (the compiled-code cache is keyed on them).
+JIT_MODULES = ("solver", "schemes")
+
+
+def source_files(modules: tuple[str, ...] | None = None) -> list[Path]:
+    """The .py files of the named modules or sub-packages (all of sphcore for None), sorted;
+    an unknown name is an error, so a renamed module cannot silently hash nothing."""
+    if modules is None:
+        return sorted(PACKAGE_DIR.rglob("*.py"))
+    files: set[Path] = set()
+    for name in modules:
+        target = PACKAGE_DIR / name
+        if target.is_dir():
+            files.update(target.rglob("*.py"))
+        elif target.with_suffix(".py").is_file():
+            files.add(target.with_suffix(".py"))
+        else:
+            raise ValueError(f"source_hash: sphcore has no module or sub-package {name!r}")
+    return sorted(files)
 
 
 def source_hash(modules: tuple[str, ...] | None = None) -> str:
-    """sha256 over sphcore's .py sources (names and contents), first 16 hex digits.
+    """sha256 over the sources' paths (relative to the package) and contents, 16 hex digits.
 
-    ``modules`` restricts it to those module names (e.g. SOLVER_MODULES); None hashes them all.
+    ``modules`` restricts it to those modules or sub-packages (e.g. SOLVER_MODULES); None
+    hashes all of sphcore.
     """
     digest = hashlib.sha256()
-    for path in sorted(PACKAGE_DIR.glob("*.py")):
-        if modules is not None and path.stem not in modules:
-            continue
-        digest.update(path.name.encode())
+    for path in source_files(modules):
+        digest.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

@@ -1,4 +1,4 @@
-"""Tests of sphcore.analysis: interpolation, noise measure, metrics, claims, the fields step."""
+"""Tests of sphcore.post: interpolation, noise measure, metrics, claims, the fields step."""
 
 from __future__ import annotations
 
@@ -12,8 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphcore import analysis as A
-from sphcore.cavity import pseudorandom_layout, random_layout, regular_layout, wall_particles
+from sphcore import post as A
+from sphcore.cavity.layouts import pseudorandom_layout, random_layout, regular_layout
+from sphcore.cavity.walls import line_walls as wall_particles
 from sphcore.io import RunData, read_run
 from sphcore.params import CaseSpec, SchemeParams
 
@@ -365,7 +366,7 @@ def test_claim_thresholds_come_from_the_config():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     path = tmp_path_factory.mktemp("run") / "run.h5"
-    from sphcore.run import run_case
+    from sphcore.cavity.case import run_case
 
     run_case(CaseSpec("regular", 10), SchemeParams(steps=50), path, snapshot_every=25,
              progress=False)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphcore.cavity import fluid_layout, particle_mass, regular_layout, wall_particles
+from sphcore.cavity.layouts import fluid_layout, particle_mass, regular_layout
+from sphcore.cavity.walls import line_walls as wall_particles
 from sphcore.params import CaseSpec
 
 L = 1e-3

@@ -1,4 +1,4 @@
-"""Tests of sphcore.figures: panel counts, labels, shared colour scales, missing panels."""
+"""Tests of sphcore.present.figures: panel counts, labels, shared colour scales, missing panels."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.figure import Figure
 
-from sphcore import analysis as A
-from sphcore import figures as F
-from sphcore.cavity import random_layout, regular_layout, wall_particles
+from sphcore import post as A
+from sphcore.cavity.layouts import random_layout, regular_layout
+from sphcore.cavity.walls import line_walls as wall_particles
+from sphcore.present import figures as F
 
 GRID = (np.arange(10) + 0.5) / 10
 

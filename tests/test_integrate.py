@@ -6,10 +6,17 @@ import h5py
 import numpy as np
 import pytest
 
-from sphcore.integrate import SimulationDiverged, timestep_limits, timestep_warnings
+from sphcore.cavity.case import run_case
 from sphcore.io import read_run
 from sphcore.params import CaseSpec, SchemeParams
-from sphcore.run import run_case
+from sphcore.records import SimulationDiverged
+from sphcore.schemes import paper
+from sphcore.schemes import timestep_warnings as scheme_warnings
+from sphcore.schemes.paper import timestep_limits
+
+
+def timestep_warnings(params, n):
+    return scheme_warnings(paper, params, n)
 
 
 def test_timestep_limits_follow_the_formulas() -> None:
@@ -31,14 +38,33 @@ def test_stability_check_flags_dt_above_viscous_limit() -> None:
 
 
 def test_absurd_dt_diverges_with_a_file_marked_diverged(tmp_path) -> None:
+    # on_divergence = fail: the last good state is kept beside, never at, the run file's path,
+    # and the error names the file that holds it
     out = tmp_path / "bad.h5"
-    with pytest.raises(SimulationDiverged, match="diverged at step"):
+    kept = tmp_path / "bad.diverged.h5"
+    with pytest.raises(SimulationDiverged, match=f"diverged at step.*{kept}"):
         run_case(CaseSpec("random", 20), SchemeParams(dt=5e-2, steps=50), out, progress=False)
-    data = read_run(out)
+    assert not out.exists()
+    data = read_run(kept)
     assert data.attrs["status"] == "diverged"
     assert data.attrs["steps_done"] < 50
     assert np.isfinite(data.final["x"]).all()  # the last good state, not the broken one
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp leftovers
+    # on_divergence = record: the run file itself, marked diverged; the stale file goes
+    run_case(CaseSpec("random", 20), SchemeParams(dt=5e-2, steps=50), out, progress=False,
+             on_divergence="record")
+    assert read_run(out).attrs["status"] == "diverged"
+    assert not kept.exists()
+
+
+def test_a_good_rerun_removes_what_a_diverged_attempt_left(tmp_path) -> None:
+    out = tmp_path / "run.h5"
+    with pytest.raises(SimulationDiverged):
+        run_case(CaseSpec("random", 10), SchemeParams(dt=5e-2, steps=5), out, progress=False)
+    assert (tmp_path / "run.diverged.h5").exists()
+    (tmp_path / ".run.h5.tmp-999999999").write_bytes(b"half a file")  # a killed writer's
+    run_case(CaseSpec("random", 10), SchemeParams(steps=5), out, progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
 
 
 def test_short_20_cavity_run_develops_a_clockwise_vortex(tmp_path) -> None:

@@ -7,7 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from sphcore.kernels import cubic_grad_array, cubic_grad_factor, cubic_pair, cubic_sigma, cubic_w
+from sphcore.solver.kernels import (
+    cubic_grad_array,
+    cubic_grad_factor,
+    cubic_pair,
+    cubic_sigma,
+    cubic_w,
+)
 
 
 @pytest.mark.parametrize("h", [1.0, 2.5e-5, 0.37])
@@ -68,3 +74,13 @@ def test_hot_loop_form_equals_reference_form() -> None:
             assert f == pytest.approx(cubic_grad_factor(v, h), rel=1e-13, abs=1e-14 * f_scale)
         else:
             assert w == 0.0 and f == 0.0
+
+
+def test_numpy_kernel_values_equal_the_compiled_ones() -> None:
+    # postprocessing uses the NumPy formulas (no Numba import): the same numbers
+    from sphcore.solver import kernel_arrays
+
+    h = 0.013
+    r = np.linspace(0.0, 2.5 * h, 1001)
+    np.testing.assert_allclose(kernel_arrays.cubic_w(r, h), [cubic_w(v, h) for v in r],
+                               rtol=1e-14, atol=1e-300)

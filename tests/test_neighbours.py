@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphcore.neighbours import find_neighbours
+from sphcore.params import CaseSpec, SchemeParams
+from sphcore.solver.neighbours import find_neighbours
 
 
 def distances(x: np.ndarray) -> np.ndarray:
@@ -61,3 +63,92 @@ def test_jittered_lattices_match_brute_force(n: int, seed: int, jitter: float) -
 def test_coincident_particles_are_neighbours() -> None:
     x = np.array([[0.5, 0.5], [0.5, 0.5], [0.9, 0.9]])
     assert cell_pairs(x, 0.1) == {(0, 1), (1, 0)}
+
+
+# --- the solver's Verlet bookkeeping over a run long enough to rebuild ------------------------
+#
+# The schemes keep Verlet candidate rows (radius support + 0.15h) and must rebuild them once a
+# particle has moved 0.075h; whatever the bookkeeping, the pairs each evaluation sums over are by
+# definition every pair closer than the support at that evaluation's positions.
+
+
+def _stepper(scheme_name: str, n: int = 20, seed: int = 3):
+    from sphcore.cavity.case import initial_particles
+    from sphcore.params import TVFParams
+    from sphcore.schemes import get_scheme
+
+    params = SchemeParams() if scheme_name == "paper" else TVFParams()
+    scheme = get_scheme(scheme_name)
+    parts = initial_particles(CaseSpec("random", n, seed=seed), params)
+    return scheme, scheme.Stepper(parts, params), parts
+
+
+def _advance(stepper, first: bool, nsteps: int) -> None:
+    from sphcore.records import HISTORY_FIELDS, FAIL_NONE
+
+    hist = np.full((nsteps, len(HISTORY_FIELDS)), np.nan)
+    done, code, _ = stepper.advance(first, nsteps, hist)
+    assert (done, code) == (nsteps, FAIL_NONE)
+
+
+def _used_pairs(stepper) -> set[tuple[int, int]]:
+    nbr, cnt = stepper.pairs.nbr, stepper.pairs.cnt
+    out = set()
+    for i in range(nbr.shape[0]):
+        row = nbr[i, : cnt[i]]
+        assert np.all(np.diff(row) > 0), f"row {i} is not ascending without duplicates"
+        out |= {(i, int(j)) for j in row}
+    return out
+
+
+@pytest.mark.parametrize("scheme_name, steps, support", [("paper", 1000, 2.0), ("tvf", 50, 3.0)])
+def test_scheme_sums_over_exactly_the_pairs_within_the_support_after_particles_moved(
+        scheme_name: str, steps: int, support: float) -> None:
+    """A random 20^2 layout run until particles have moved far beyond the skin/2 = 0.075h that
+    forces a rebuild (paper: 1000 steps of 2e-5 s, the background pressure spreads the random
+    layout, max displacement 0.66h; tvf: 50 auto steps, the violent random start moves them
+    2.3h): the pairs of the last evaluation are every pair with r < support at its positions."""
+    _, stepper, parts = _stepper(scheme_name)
+    x_start = parts.x.copy()
+    if scheme_name == "paper":
+        # the paper scheme evaluates at x^k at the start of step k+1: keep those positions
+        _advance(stepper, True, steps - 1)
+        x_eval = parts.x.copy()
+        _advance(stepper, False, 1)
+    else:
+        # tvf evaluates at the end of each step, at the positions it leaves
+        _advance(stepper, True, steps)
+        x_eval = parts.x.copy()
+    h = parts.h
+    moved = np.linalg.norm(x_eval - x_start, axis=1).max()
+    assert moved > 4 * 0.075 * h, "the run must be long enough to need several rebuilds"
+    radius = support * h
+    want = brute_pairs(x_eval, radius)
+    if scheme_name == "tvf":  # TVF.md: a pair at r = 0 contributes nothing (none here anyway)
+        want = {(i, j) for i, j in want if distances(x_eval)[i, j] > 0}
+    got = _used_pairs(stepper)
+    # wall-wall pairs sit on a lattice, some exactly at r = support: not counted either way
+    got_c, want_c = off_boundary(got, x_eval, radius), off_boundary(want, x_eval, radius)
+    missing, extra = want_c - got_c, got_c - want_c
+    assert not missing and not extra, (
+        f"{len(missing)} pairs with r < {support:g}h missing from the scheme's rows, "
+        f"{len(extra)} spurious (e.g. {sorted(missing)[:3]} / {sorted(extra)[:3]})")
+
+
+@pytest.mark.parametrize("scheme_name, steps", [("paper", 1000), ("tvf", 50)])
+def test_run_equals_the_same_run_with_rows_rebuilt_every_step(scheme_name: str,
+                                                              steps: int) -> None:
+    """When the candidate rows are rebuilt does not change which pairs are summed, nor their
+    order (ascending j), so a run must equal, bit for bit, the same run in which the rows are
+    thrown away before every step (a fresh, never-built row set always builds)."""
+    from sphcore.solver.neighbours import new_verlet_rows
+
+    _, normal, a = _stepper(scheme_name)
+    _advance(normal, True, steps)
+    _, fresh, b = _stepper(scheme_name)
+    for s in range(steps):
+        fresh.rows = new_verlet_rows(b.n_total, 32)
+        _advance(fresh, s == 0, 1)
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.v, b.v)
+    np.testing.assert_array_equal(a.rho, b.rho)

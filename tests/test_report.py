@@ -11,8 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sphcore import report
 from sphcore.io import RunData, write_run
+from sphcore.present.formatting import PNG_SIGNATURE, column_label, fmt
+from sphcore.present.render import SECTION_TITLES, gather, render_html, render_report
 
 FIGURES = [
     "fig1_initial", "fig2_abs_error", "fig3_rel_error", "fig4_v_horizontal_centreline",
@@ -141,8 +142,9 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> dict:
         pd.DataFrame({"s": [secs], "h:m:s": ["0:00:12"], "max_rss": [100.0]}).to_csv(
             bench / f"case{k}.tsv", sep="\t", index=False)
     out = root / "results" / "report"
-    context = report.render_report(
-        tables / "metrics.csv", tables / "claims.csv", report.figure_paths(FIGURES, figs), ref,
+    context = render_report(
+        tables / "metrics.csv", tables / "claims.csv",
+        {name: figs / f"{name}.png" for name in FIGURES}, ref,
         out / "summary.html", out / "summary.pdf", config=CONFIG,
         relax_files=[relax], benchmarks_dir=root / "benchmarks", repo_dir=root,
     )
@@ -195,7 +197,7 @@ def test_html_is_self_contained(results: dict) -> None:
     assert len(parser.imgs) == len(FIGURES) - len(MISSING)
     for src in parser.imgs:
         assert src.startswith("data:image/png;base64,")
-        assert base64.b64decode(src.split(",", 1)[1]).startswith(report.PNG_SIGNATURE)
+        assert base64.b64decode(src.split(",", 1)[1]).startswith(PNG_SIGNATURE)
     # nothing is fetched from elsewhere: no external stylesheets, scripts or images
     assert "<link" not in text and "<script" not in text and "http://" not in text
     assert "@media print" in text and "A4" in text
@@ -229,11 +231,11 @@ def test_metrics_table(results: dict) -> None:
     header = [c[0] for c in table["rows"][0]]
     body = table["rows"][1:]
     assert len(body) == len(metrics)
-    col = header.index(report.column_label("rms_abs_error_over_U"))
-    speed = header.index(report.column_label("max_speed_over_U"))
+    col = header.index(column_label("rms_abs_error_over_U"))
+    speed = header.index(column_label("max_speed_over_U"))
     for row, (_, expected) in zip(body, metrics.iterrows(), strict=True):
         assert row[0][0] == expected["case_id"]
-        assert row[col][0] == report.fmt(expected["rms_abs_error_over_U"])
+        assert row[col][0] == fmt(expected["rms_abs_error_over_U"])
     # the best error among completed runs is regular_80, not the diverged random_80
     best = [row[0][0] for row in body if "best" in row[col][1]]
     assert best == ["regular_80"]
@@ -269,7 +271,7 @@ def test_pdf(results: dict) -> None:
     assert 8 <= len(pdf.pages) <= 30
     text = " ".join(page.extract_text() for page in pdf.pages)
     text = " ".join(text.split())
-    for title in report.SECTION_TITLES.values():
+    for title in SECTION_TITLES.values():
         assert title in text
     for verdict in ("reproduced", "not reproduced", "inconclusive"):
         assert verdict in text
@@ -278,35 +280,35 @@ def test_pdf(results: dict) -> None:
 
 
 def test_several_seeds_show_mean_and_std(tmp_path: Path) -> None:
+    from sphcore.post.metrics import metrics_summary
+
     metrics = _metrics()
     metrics = metrics[metrics["n"] == 40]
     two = pd.concat([metrics, metrics.assign(seed=2, case_id=metrics["case_id"] + "_s2",
                                              rms_abs_error_over_U=metrics[
                                                  "rms_abs_error_over_U"] * 1.5)])
     two.to_csv(tmp_path / "metrics.csv", index=False)
-    ctx = report.gather(tmp_path / "metrics.csv", None, {}, None, config={}, repo_dir=None)
+    # the summary table of the tables step (mean and sample std over seeds) is what is shown
+    metrics_summary(two).to_csv(tmp_path / "metrics_summary.csv", index=False)
+    ctx = gather(tmp_path / "metrics.csv", None, {}, None, config={}, repo_dir=None,
+                 metrics_summary=tmp_path / "metrics_summary.csv")
     seeds = ctx["seeds"]["table"]
-    col = seeds["header"].index(report.column_label("rms_abs_error_over_U"))
+    col = seeds["header"].index(column_label("rms_abs_error_over_U"))
     reg = next(r for r in seeds["rows"] if r[0]["text"] == "regular")
     mean = 0.05 * 1.25
-    assert reg[col]["text"].startswith(report.fmt(mean) + " ± ")
-    # a metrics_summary.csv from the tables step takes precedence over the computed one
-    summary = pd.DataFrame({"distribution": ["regular"], "n": [40], "relaxed": [False],
-                            "n_seeds": [2], "rms_abs_error_over_U_mean": [0.0625],
-                            "rms_abs_error_over_U_std": [0.0177]})
-    summary.to_csv(tmp_path / "metrics_summary.csv", index=False)
-    from_file = report.gather(tmp_path / "metrics.csv", None, {}, None, config={},
-                              metrics_summary=tmp_path / "metrics_summary.csv", repo_dir=None)
-    assert from_file["seeds"]["table"]["rows"][0][-1]["text"] == "0.0625 ± 0.018"
-    html = report.render_html(ctx)  # renders with no figures, claims, reference or config
+    assert reg[col]["text"].startswith(fmt(mean) + " ± ")
+    # one seed, or no summary table: no seed section
+    assert gather(tmp_path / "metrics.csv", None, {}, None, config={}, repo_dir=None)[
+        "seeds"] is None
+    html = render_html(ctx)  # renders with no figures, claims, reference or config
     assert "Mean ± standard deviation over seeds" in html
     assert "is missing" in html or "No claims table" in html
 
 
 def test_fmt() -> None:
-    assert report.fmt(0.123456) == "0.1235"
-    assert report.fmt(1.953125e-5) == "1.953e-5"
-    assert report.fmt(7500.0) == "7500"
-    assert report.fmt(float("nan")) == "–"
-    assert report.fmt(12) == "12"
-    assert report.fmt(2.5e7) == "2.5e7"
+    assert fmt(0.123456) == "0.1235"
+    assert fmt(1.953125e-5) == "1.953e-5"
+    assert fmt(7500.0) == "7500"
+    assert fmt(float("nan")) == "–"
+    assert fmt(12) == "12"
+    assert fmt(2.5e7) == "2.5e7"

@@ -8,11 +8,17 @@ import pytest
 from scheme_transcription import evaluate as np_evaluate
 from scheme_transcription import leapfrog as np_leapfrog
 
-from sphcore.cavity import fluid_layout
-from sphcore.integrate import simulate
+from sphcore.cavity.case import cavity_particles
+from sphcore.cavity.layouts import fluid_layout
 from sphcore.params import CaseSpec, SchemeParams
-from sphcore.particles import cavity_particles
-from sphcore.scheme import evaluate, new_workspace
+from sphcore.schemes import paper
+from sphcore.schemes.paper_equations import PaperConstants, evaluate, new_scratch
+from sphcore.solver.loop import simulate as run_scheme
+from sphcore.solver.neighbours import new_pair_rows, new_verlet_rows
+
+
+def simulate(state, params, **kwargs):
+    return run_scheme(state, paper, params, **kwargs)
 
 
 def numba_evaluate(x, v, rho, mass, nf, h, spacing, p: SchemeParams):
@@ -23,10 +29,11 @@ def numba_evaluate(x, v, rho, mass, nf, h, spacing, p: SchemeParams):
     av = np.zeros((n, 2))
     de = np.zeros(n)
     eps = np.zeros((n, 3))
-    ws = new_workspace(x, 4)  # deliberately small: the rows must grow
-    evaluate(x, v, rho, pr, mass, nf, h, p.rho0, p.sound_speed, p.eta,
-             p.wall_r0_factor * spacing, p.wall_strength, p.wall_p1, p.wall_p2, p.xsph_eps,
-             ws, a, av, de, eps)
+    k = PaperConstants(nf, h, p.rho0, p.sound_speed, p.eta, p.wall_r0_factor * spacing,
+                       p.wall_strength, p.wall_p1, p.wall_p2, p.xsph_eps, p.length, p.dt)
+    # deliberately small rows: they must grow
+    evaluate(k, x, v, rho, pr, mass, new_verlet_rows(n, 4), new_pair_rows(n, 4), new_scratch(n),
+             a, av, de, eps)
     return rho, pr, a, av, de
 
 
@@ -86,7 +93,7 @@ def test_normalised_density_keeps_rho0_in_any_layout() -> None:
 def test_regular_lattice_summation_density_is_rho0() -> None:
     # plain summation sum_j m_j W_ij over a regular lattice (h = spacing) reproduces rho0 to
     # the lattice quadrature error of the cubic spline (measured 8.6e-4)
-    from sphcore.kernels import cubic_w
+    from sphcore.solver.kernels import cubic_w
 
     d = 1e-3 / 40
     rho0 = 1000.0

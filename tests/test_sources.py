@@ -28,11 +28,11 @@ def test_editing_compiled_code_moves_the_numba_cache(tmp_path: Path) -> None:
     # changed; any edit of a compiled module must therefore lead to a fresh cache directory
     shutil.copytree(PACKAGE, tmp_path / "sphcore", ignore=shutil.ignore_patterns("__pycache__"))
     before = cache_dir_of(tmp_path)
-    with open(tmp_path / "sphcore" / "scheme.py", "a") as f:
+    with open(tmp_path / "sphcore" / "schemes" / "paper_equations.py", "a") as f:
         f.write("\n# an edit\n")
     after = cache_dir_of(tmp_path)
     assert before != after
     # a change elsewhere (not compiled code) keeps the cache
-    with open(tmp_path / "sphcore" / "report.py", "a") as f:
+    with open(tmp_path / "sphcore" / "study.py", "a") as f:
         f.write("\n# an edit\n")
     assert cache_dir_of(tmp_path) == after

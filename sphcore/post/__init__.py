@@ -1,0 +1,44 @@
+"""Postprocessing of cavity runs: interpolation, centrelines and noise, fields, metrics, claims
+and tables, all non-dimensional (every definition: docs/postprocessing.md)."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+# The modules' public names are available here too (``from sphcore.post import PostConfig``),
+# each module loaded on first use: importing ``sphcore.post.config`` to build the workflow's DAG
+# must not import Numba (interpolation) or the run-file reader.
+_PUBLIC = {
+    "config": ("CLAIM_KEYS", "FIELDS_KEYS", "FIGURE_KEYS", "ID_COLUMNS", "LINES",
+               "PROFILE_COLUMNS", "PostConfig", "config_subset"),
+    "interpolation": ("ParticleState", "RefVelocity", "cell_centred_grid",
+                      "interpolate_velocity", "particle_state", "reference_grid", "run_scales",
+                      "select_states", "shepard_interpolate"),
+    "centrelines": ("Band", "NoiseFit", "Profile", "band_noise", "centreline_points",
+                    "particle_band"),
+    "fields": ("FIELDS_FORMAT", "UNITS", "CaseFields", "compute_case", "process_case",
+               "read_fields", "write_fields"),
+    "metrics": ("case_history_curve", "case_metrics", "history_curve", "kinetic_energy_window",
+                "loglog_slope", "metrics_summary", "min_pair_distance", "read_metrics",
+                "sort_cases"),
+    "claims": ("CLAIMS", "ERROR_METRIC", "NOISE_METRIC", "evaluate_claims",
+               "evaluate_claims_per_scheme"),
+    "tables": ("profile_frame", "read_profiles", "write_csv", "write_json"),
+}
+_MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
+
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -1,0 +1,202 @@
+"""Per-case metrics, history curves, the metrics table (read, sorted, summarised over seeds)
+and the convergence slope (definitions: docs/postprocessing.md, Metrics)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from ..params import DISTRIBUTIONS, SCHEMES
+from .config import ID_COLUMNS
+
+if TYPE_CHECKING:
+    from .fields import CaseFields
+
+
+def _rms(values: np.ndarray) -> float:
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(np.sqrt(np.mean(values**2))) if values.size else math.nan
+
+
+def _nanmax(values: np.ndarray) -> float:
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(values.max()) if values.size else math.nan
+
+
+def history_curve(history: Mapping[str, np.ndarray], length: float, lid_speed: float,
+                  rho0: float) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic-energy history non-dimensional: (t U / L, E_k / (rho0 U^2 L^2 / 2)) from a run
+    history (time [s], kinetic_energy [J/m]); empty arrays when the history has no energy."""
+    ke = np.asarray(history.get("kinetic_energy", []), dtype=float)
+    t = np.asarray(history.get("time", np.arange(ke.size)), dtype=float)
+    return t * lid_speed / length, ke / (0.5 * rho0 * lid_speed**2 * length**2)
+
+
+def case_history_curve(fields: CaseFields) -> tuple[np.ndarray, np.ndarray]:
+    """``history_curve`` of a case."""
+    m = fields.meta
+    return history_curve(fields.history, m["length"], m["lid_speed"], m["rho0"])
+
+
+def min_pair_distance(x: np.ndarray) -> float:
+    """Smallest distance between two of the points x (N, 2) (same unit as x)."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x).all(axis=1)]
+    if x.shape[0] < 2:
+        return math.nan
+    dist, _ = cKDTree(x).query(x, k=2)
+    return float(dist[:, 1].min())
+
+
+def kinetic_energy_window(time: np.ndarray, energy: np.ndarray, fraction: float = 0.1
+                          ) -> tuple[float, float]:
+    """(drift, relative std) of the energy over the entries with t >= (1 - fraction) t_end:
+    drift = (E_end - E_first) / E_end, relative std = std / mean (both dimensionless)."""
+    time = np.asarray(time, dtype=float)
+    energy = np.asarray(energy, dtype=float)
+    ok = np.isfinite(time) & np.isfinite(energy)
+    time, energy = time[ok], energy[ok]
+    if time.size < 2:
+        return math.nan, math.nan
+    window = energy[time >= (1.0 - fraction) * time[-1]]
+    if window.size < 2 or window[-1] == 0:
+        return math.nan, math.nan
+    mean = float(window.mean())
+    return float((window[-1] - window[0]) / window[-1]), \
+        (float(window.std() / mean) if mean else math.nan)
+
+
+def kinetic_energy_change(time: np.ndarray, energy: np.ndarray, fraction: float) -> float:
+    """(KE(end) - KE(end - fraction * t_end)) / KE(end): how much the kinetic energy still
+    changed over the last ``fraction`` of the run (NaN without a history)."""
+    time, energy = np.asarray(time, dtype=float), np.asarray(energy, dtype=float)
+    ok = np.isfinite(time) & np.isfinite(energy)
+    if ok.sum() < 2 or energy[ok][-1] == 0:
+        return math.nan
+    t, e = time[ok], energy[ok]
+    k = int(np.argmin(np.abs(t - (1.0 - fraction) * t[-1])))
+    return float((e[-1] - e[k]) / e[-1])
+
+
+def case_metrics(fields: CaseFields) -> dict[str, Any]:
+    """The per-case metrics (docs/postprocessing.md defines each one)."""
+    m = fields.meta
+    out: dict[str, Any] = {k: m[k] for k in ID_COLUMNS}
+    e_abs = fields.e_abs
+    out["rms_abs_error_over_U"] = _rms(e_abs)
+    out["l1_abs_error_over_U"] = float(np.nanmean(np.abs(e_abs))) if np.isfinite(e_abs).any() \
+        else math.nan
+    out["max_abs_error_over_U"] = _nanmax(e_abs)
+    out["rms_rel_error"] = _rms(fields.e_rel)
+    vec = np.where(fields.valid, np.linalg.norm(fields.sph - fields.ref, axis=-1), np.nan)
+    out["rms_vector_error_over_U"] = _rms(vec)
+    out["masked_fraction"] = float(1.0 - fields.valid.mean())
+    errors, noises, biases = [], [], []
+    for line, prof in fields.profiles.items():
+        diff = (prof.interpolated - prof.reference)[1:-1]
+        out[f"{line}_rms_error_over_U"] = _rms(diff)
+        out[f"{line}_noise_over_U"] = prof.noise
+        out[f"{line}_noise_floor_over_U"] = prof.noise_floor
+        out[f"{line}_band_points"] = int(prof.band.value.size)
+        out[f"{line}_noise_params"] = int(prof.band_params)
+        out[f"{line}_bias_over_U"] = prof.bias
+        errors.append(out[f"{line}_rms_error_over_U"])
+        noises.append(prof.noise)
+        biases.append(prof.bias)
+    out["profile_rms_error_over_U"] = float(np.mean(errors))
+    out["profile_noise_over_U"] = float(np.mean(noises))
+    out["profile_bias_over_U"] = float(np.mean(biases))
+    hist = fields.history
+    length, speed, rho0 = m["length"], m["lid_speed"], m["rho0"]
+    ke = np.asarray(hist.get("kinetic_energy", []), dtype=float)
+    t = np.asarray(hist.get("time", np.arange(ke.size)), dtype=float)
+    ke_end = float(ke[-1]) if ke.size else math.nan
+    out["final_kinetic_energy_J_per_m"] = ke_end
+    out["final_kinetic_energy_over_KE_lid"] = ke_end / (0.5 * rho0 * speed**2 * length**2)
+    out["kinetic_energy_change_last_third"] = kinetic_energy_change(t, ke, 1.0 / 3.0)
+    drift, relstd = kinetic_energy_window(t, ke)
+    out["kinetic_energy_drift_last10pct"] = drift
+    out["kinetic_energy_relstd_last10pct"] = relstd
+    out["max_speed_over_U"] = _nanmax(np.hypot(fields.final_v[:, 0], fields.final_v[:, 1]))
+    spacing_over_L = m["spacing"] / length
+    out["min_distance_over_spacing"] = min_pair_distance(fields.final_x) / spacing_over_L
+    dmin = np.asarray(hist.get("min_distance", []), dtype=float)
+    dmin = dmin[np.isfinite(dmin)]
+    out["history_min_distance_over_spacing"] = float(dmin.min()) / m["spacing"] \
+        if dmin.size else math.nan
+    out["final_time_s"] = m["steps_done"] * m["dt"]
+    out["averaged_states"] = len(m["averaged_steps"])
+    out["steps_done"] = m["steps_done"]
+    out["wall_seconds"] = m["wall_seconds"]
+    out["particle_steps_per_second"] = m["particle_steps_per_second"]
+    out["status"] = m["status"]
+    return out
+
+
+def read_metrics(paths: Iterable[str | Path]) -> pd.DataFrame:
+    """metrics.json files -> one row per case (null -> NaN), sorted like the paper's grid."""
+    rows = []
+    for p in paths:
+        with open(p) as fh:
+            rows.append({k: (math.nan if v is None else v) for k, v in json.load(fh).items()})
+    return sort_cases(pd.DataFrame(rows))
+
+
+def sort_cases(df: pd.DataFrame) -> pd.DataFrame:
+    """Sort rows by scheme (as registered), distribution (regular, pseudorandom, random), n,
+    relaxed, seed."""
+    if df.empty:
+        return df
+    order = {d: i for i, d in enumerate(DISTRIBUTIONS)}
+    key = df["distribution"].map(lambda d: order.get(d, len(order)))
+    schemes = {s: i for i, s in enumerate(SCHEMES)}
+    skey = df["scheme"].map(lambda s: schemes.get(s, len(schemes))) if "scheme" in df else 0
+    df = df.assign(_k=key, _s=skey).sort_values(["_s", "_k", "n", "relaxed", "seed"],
+                                                  kind="stable")
+    df = df.drop(columns=["_k", "_s"])
+    return df.reset_index(drop=True)
+
+
+def metrics_summary(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Mean and sample std (ddof = 1; NaN with a single seed) of every numeric metric per
+    (scheme, distribution, n, relaxed) over the complete runs, with ``n_seeds`` (all runs)
+    and ``n_complete``. Columns ``{m}_mean``, ``{m}_std``."""
+    keys = (["scheme"] if "scheme" in metrics else []) + ["distribution", "n", "relaxed"]
+    if metrics.empty:
+        return pd.DataFrame(columns=[*keys, "n_seeds", "n_complete"])
+    skip = set(ID_COLUMNS) | {"status"}
+    numeric = [c for c in metrics.columns
+               if c not in skip and pd.api.types.is_numeric_dtype(metrics[c])]
+    g = metrics.groupby(keys, sort=False)
+    out = g.size().rename("n_seeds").to_frame()
+    status = metrics["status"] if "status" in metrics else pd.Series("complete",
+                                                                     index=metrics.index)
+    out["n_complete"] = (status == "complete").groupby([metrics[k] for k in keys],
+                                                       sort=False).sum()
+    # a diverged run's last state says nothing about the flow: statistics over complete runs
+    done = metrics[status == "complete"].groupby(keys, sort=False)
+    mean = done[numeric].mean().add_suffix("_mean")
+    std = done[numeric].std(ddof=1).add_suffix("_std")
+    cols = [c for m in numeric for c in (f"{m}_mean", f"{m}_std")]
+    out = pd.concat([out, mean, std], axis=1)[["n_seeds", "n_complete", *cols]]
+    return sort_cases(out.reset_index().assign(seed=0)).drop(columns="seed")
+
+
+def loglog_slope(n: Sequence[float], error: Sequence[float]) -> float:
+    """Least-squares slope of log(error) against log(n) over finite positive pairs (NaN if
+    fewer than two)."""
+    n = np.asarray(n, dtype=float)
+    e = np.asarray(error, dtype=float)
+    ok = np.isfinite(n) & np.isfinite(e) & (n > 0) & (e > 0)
+    if np.unique(n[ok]).size < 2:
+        return math.nan
+    return float(np.polyfit(np.log(n[ok]), np.log(e[ok]), 1)[0])

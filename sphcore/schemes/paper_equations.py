@@ -1,0 +1,232 @@
+"""The paper's SPH equations (Liu & Liu's shear-cavity code, docs/formulation.md), as Numba
+passes composed from one small inline function per equation; ``evaluate`` is one evaluation.
+
+Every loop is a gather loop: particle i sums over its own pair row and writes only its own
+entries, so results do not depend on the thread count. Notation as in docs/formulation.md:
+x_ij = x_i - x_j, v_ji = v_j - v_i, grad = gradient with respect to x_i, all SI.
+
+Neighbours: Verlet candidate rows (solver.neighbours) are filtered to the exact r < 2h pairs by
+the density pass, which stores each pair's W and grad W once (PairRows); the strain and force
+passes read them back (recomputing the kernel there costs several times more than the memory
+traffic). Every sum runs over the r < 2h pairs in ascending j.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit, prange
+
+from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
+from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+
+SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin, rebuilt after skin/2
+
+# The constants of one run (SI); a namedtuple so the compiled loops take them by name.
+PaperConstants = namedtuple("PaperConstants", [
+    "n_fluid", "h", "rho0", "c", "eta", "r0", "wall_d", "p1", "p2", "xsph_eps", "length", "dt"])
+
+
+# --- one function per equation (docs/formulation.md, section named in each docstring) -------
+
+@njit(cache=True, inline="always")
+def wall_reset(rho0: float, c: float) -> tuple[float, float]:
+    """Particles: walls get rho = rho0 and p = c^2 rho0 before every evaluation."""
+    return rho0, c * c * rho0
+
+
+@njit(cache=True, inline="always")
+def equation_of_state(c: float, rho: float) -> float:
+    """Equation of state: p = c^2 rho [Pa], no reference pressure subtracted (quirk)."""
+    return c * c * rho
+
+
+@njit(cache=True, inline="always")
+def strain_rate_pair(g: float, dvx: float, dvy: float, wx: float, wy: float
+                     ) -> tuple[float, float, float]:
+    """Viscous stress: (m_j/rho_j)[v_ji^a d_b W + v_ji^b d_a W - 2/3 delta^ab v_ji.grad W]
+    for one pair (xx, xy, yy), g = m_j/rho_j, dv = v_ji; the 2/3 is the book's (quirk)."""
+    div = dvx * wx + dvy * wy
+    return (g * (2.0 * dvx * wx - 2.0 / 3.0 * div), g * (dvx * wy + dvy * wx),
+            g * (2.0 * dvy * wy - 2.0 / 3.0 * div))
+
+
+@njit(cache=True, inline="always")
+def momentum_pair(m: float, pp: float, txx: float, txy: float, tyy: float, wx: float,
+                  wy: float) -> tuple[float, float]:
+    """Momentum (pa_sph = 2): m_j [-(p_i/rho_i^2 + p_j/rho_j^2) grad W
+    + (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W] for one pair [m/s^2]."""
+    return m * (-pp * wx + txx * wx + txy * wy), m * (-pp * wy + txy * wx + tyy * wy)
+
+
+@njit(cache=True, inline="always")
+def energy_pair(m: float, pp: float, dvx: float, dvy: float, wx: float, wy: float) -> float:
+    """Energy: m_j (p_i/rho_i^2 + p_j/rho_j^2) v_ij . grad W for one pair (halved by the caller)."""
+    return m * pp * (dvx * wx + dvy * wy)
+
+
+@njit(cache=True, inline="always")
+def xsph_weight(m: float, rho_i: float, rho_j: float, wij: float) -> float:
+    """XSPH velocity smoothing: 2 m_j / (rho_i + rho_j) W_ij for one pair [1]."""
+    return 2.0 * m / (rho_i + rho_j) * wij
+
+
+@njit(cache=True, inline="always")
+def lennard_jones_factor(r: float, r0: float, wall_d: float, p1: int, p2: int) -> float:
+    """Wall repulsion: D [(r0/r)^p1 - (r0/r)^p2] / r^2, times x_ij gives a_wall [m/s^2]."""
+    q = r0 / r
+    return wall_d * (q**p1 - q**p2) / (r * r)
+
+
+# --- the passes --------------------------------------------------------------------------
+
+@njit(cache=True, parallel=True)
+def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin, nbr, cnt, w,
+                      gx, gy):
+    """Density (normalised summation) for fluid and walls alike [kg/m^3]:
+    rho_i = (m_i W_ii + sum m_j W_ij) / ((m_i/rho_i) W_ii + sum (m_j/rho_j) W_ij), with the
+    densities of the previous evaluation (vol_old = m/rho_old).
+
+    Also filters the candidate rows to the pairs with r < 2h into the PairRows arrays (nbr,
+    cnt, W_ij [1/m^2], grad_i W_ij [1/m^3]) and stores each fluid particle's nearest fluid
+    neighbour within 2h [m] (inf if none) in dmin. (The parallel passes take arrays, not the
+    namedtuple: Numba's parfors lost writes to a tuple member's 1-D array, measured.)
+    """
+    radius = 2.0 * h
+    inv_h = 1.0 / h
+    sigma = cubic_sigma(h)
+    w0 = cubic_w(0.0, h)
+    for i in prange(x.shape[0]):
+        num = mass[i] * w0
+        den = vol_old[i] * w0
+        near = math.inf
+        xi = x[i, 0]
+        yi = x[i, 1]
+        k = 0
+        for c in range(ncand[i]):
+            j = cand[i, c]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            r = math.sqrt(dx * dx + dy * dy)
+            wij, f = cubic_pair(r, radius, inv_h, sigma)
+            num += mass[j] * wij
+            den += vol_old[j] * wij
+            near = min(near, r if (j < n_fluid and r < radius) else math.inf)
+            # branch-free compaction: always write, advance only for a real pair
+            nbr[i, k] = j
+            w[i, k] = wij
+            gx[i, k] = f * dx
+            gy[i, k] = f * dy
+            k += r < radius
+        cnt[i] = k
+        rho_new[i] = num / den
+        dmin[i] = near
+
+
+@njit(cache=True, parallel=True)
+def strain_rate(nbr, cnt, gx, gy, vol, v, eps):
+    """Viscous stress: eps_i^ab summed over the pairs [1/s], vol = m/rho with the new
+    densities; eps columns xx, xy, yy."""
+    for i in prange(nbr.shape[0]):
+        exx = 0.0
+        exy = 0.0
+        eyy = 0.0
+        vxi = v[i, 0]
+        vyi = v[i, 1]
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            sxx, sxy, syy = strain_rate_pair(vol[j], v[j, 0] - vxi, v[j, 1] - vyi, gx[i, k],
+                                             gy[i, k])
+            exx += sxx
+            exy += sxy
+            eyy += syy
+        eps[i, 0] = exx
+        eps[i, 1] = exy
+        eps[i, 2] = eyy
+
+
+@njit(cache=True, parallel=True)
+def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, de):
+    """dv/dt [m/s^2] (momentum + wall repulsion), XSPH increment av [m/s] and de/dt
+    [J/(kg s)] of the fluid particles, with pr2 = p/rho^2 and tr2 = tau/rho^2 (tau = eta eps;
+    columns xx, xy, yy) per particle; ``k_`` the PaperConstants."""
+    n_fluid = k_.n_fluid
+    r0 = k_.r0
+    for i in prange(n_fluid):
+        ax = 0.0
+        ay = 0.0
+        sx = 0.0
+        sy = 0.0
+        he = 0.0
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            wx = gx[i, k]
+            wy = gy[i, k]
+            pp = pr2[i] + pr2[j]
+            m = mass[j]
+            fx, fy = momentum_pair(m, pp, tr2[i, 0] + tr2[j, 0], tr2[i, 1] + tr2[j, 1],
+                                   tr2[i, 2] + tr2[j, 2], wx, wy)
+            ax += fx
+            ay += fy
+            dvx = v[i, 0] - v[j, 0]
+            dvy = v[i, 1] - v[j, 1]
+            he += energy_pair(m, pp, dvx, dvy, wx, wy)
+            cx = xsph_weight(m, rho[i], rho[j], w[i, k])
+            sx -= cx * dvx
+            sy -= cx * dvy
+            if j >= n_fluid:
+                dx = x[i, 0] - x[j, 0]
+                dy = x[i, 1] - x[j, 1]
+                r = math.sqrt(dx * dx + dy * dy)
+                if r < r0:
+                    fw = lennard_jones_factor(r, r0, k_.wall_d, k_.p1, k_.p2)
+                    ax += fw * dx
+                    ay += fw * dy
+        a[i, 0] = ax
+        a[i, 1] = ay
+        av[i, 0] = k_.xsph_eps * sx
+        av[i, 1] = k_.xsph_eps * sy
+        ee = eps[i, 0] ** 2 + 2.0 * eps[i, 1] ** 2 + eps[i, 2] ** 2
+        de[i] = 0.5 * he + k_.eta / (2.0 * rho[i]) * ee
+
+
+@njit(cache=True)
+def new_scratch(n: int) -> np.ndarray:
+    """Per-particle scratch (N, 6): m/rho, p/rho^2, tau/rho^2 (3 columns), nearest distance."""
+    return np.empty((n, 6))
+
+
+@njit(cache=True)
+def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
+    """One full evaluation at (x, v); updates rho and p in place, fills a, av, de, eps.
+
+    Walls reset -> density -> EOS for all -> strain rate -> fluid rates. Returns the Verlet
+    rows and pair rows (either possibly enlarged) and the minimum fluid-fluid distance [m].
+    """
+    nt = x.shape[0]
+    for i in range(k_.n_fluid, nt):
+        rho[i], p[i] = wall_reset(k_.rho0, k_.c)
+    rows = refresh_verlet_rows(x, k_.n_fluid, 2.0 * k_.h, SKIN * k_.h, rows)
+    if pairs.nbr.shape[1] < rows.cand.shape[1]:
+        pairs = new_pair_rows(nt, rows.cand.shape[1])
+    vol = scratch[:, 0]
+    pr2 = scratch[:, 1]
+    tr2 = scratch[:, 2:5]
+    dmin = scratch[:, 5]
+    for i in range(nt):
+        vol[i] = mass[i] / rho[i]
+    nbr, cnt, w, gx, gy = pairs
+    summation_density(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, mass, vol, rho, dmin, nbr, cnt,
+                      w, gx, gy)
+    for i in range(nt):
+        p[i] = equation_of_state(k_.c, rho[i])
+        vol[i] = mass[i] / rho[i]
+    strain_rate(nbr, cnt, gx, gy, vol, v, eps)
+    for i in range(nt):
+        pr2[i] = p[i] / rho[i] ** 2
+        for q in range(3):
+            tr2[i, q] = k_.eta * eps[i, q] / rho[i] ** 2
+    fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, de)
+    return rows, pairs, dmin[:k_.n_fluid].min()

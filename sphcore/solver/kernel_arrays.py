@@ -1,0 +1,18 @@
+"""The smoothing kernels' values on arrays of distances, in plain NumPy, for postprocessing
+that must not import Numba (the same formulas as solver.kernels; a test holds them equal)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+CUBIC_SUPPORT = 2.0  # in units of h
+
+
+def cubic_w(r: np.ndarray, h: float) -> np.ndarray:
+    """Cubic spline W(r, h) [1/m^2] (Liu & Liu, support 2h): sigma (2/3 - q^2 + q^3/2) for
+    q <= 1, sigma (2 - q)^3 / 6 for 1 < q <= 2, 0 beyond; sigma = 15 / (7 pi h^2)."""
+    q = np.asarray(r, dtype=float) / h
+    sigma = 15.0 / (7.0 * np.pi * h * h)
+    t = np.maximum(2.0 - q, 0.0)
+    return np.where(q <= 1.0, sigma * (2.0 / 3.0 - q * q + 0.5 * q * q * q),
+                    sigma * t * t * t / 6.0)

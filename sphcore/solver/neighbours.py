@@ -1,0 +1,189 @@
+"""Cell-linked-list neighbour search, O(N): exactly the pairs with r < radius (strict).
+
+Particles are binned into square cells of side ``radius`` by a counting sort; each particle's
+row is then sorted by neighbour index, so sums over a row run in ascending j whatever the cell
+layout, the thread count or when the list was built (the order in which the book's pair loop
+accumulates into particle i). Rows have a fixed capacity that grows when a row overflows.
+
+For time stepping, ``refresh_verlet_rows`` keeps Verlet candidate rows (radius = support +
+skin) and rebuilds them when a fluid particle has moved more than skin/2 since the last build;
+a scheme filters them to the exact r < support pairs every evaluation and stores each pair's
+kernel values once in ``PairRows``, so its pairs are exactly those of a fresh search.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def bin_particles(x: np.ndarray, origin_x: float, origin_y: float, cell: float, ncx: int,
+                  ncy: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stable counting sort of particles into cells; positions beyond the grid are clamped.
+
+    Returns (cell_start (ncell+1), order (N), cell_of (N)).
+    """
+    n = x.shape[0]
+    ncell = ncx * ncy
+    cell_of = np.empty(n, np.int64)
+    start = np.zeros(ncell + 1, np.int64)
+    inv = 1.0 / cell
+    for i in range(n):
+        cx = int(math.floor((x[i, 0] - origin_x) * inv))
+        cy = int(math.floor((x[i, 1] - origin_y) * inv))
+        cx = min(max(cx, 0), ncx - 1)
+        cy = min(max(cy, 0), ncy - 1)
+        c = cy * ncx + cx
+        cell_of[i] = c
+        start[c + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    cursor = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell_of[i]
+        order[cursor[c]] = i
+        cursor[c] += 1
+    return start, order, cell_of
+
+
+@njit(cache=True, parallel=True)
+def _fill_rows(x, radius, start, order, cell_of, ncx, ncy, nbr, dist, cnt):
+    n = x.shape[0]
+    cap = nbr.shape[1]
+    # coordinates in cell order: the inner loop then reads contiguous memory
+    xs = np.empty(n)
+    ys = np.empty(n)
+    for s in range(n):
+        xs[s] = x[order[s], 0]
+        ys[s] = x[order[s], 1]
+    r2max = radius * radius * (1.0 + 1e-12)
+    for i in prange(n):
+        c = cell_of[i]
+        cx = c % ncx
+        cy = c // ncx
+        xi = x[i, 0]
+        yi = x[i, 1]
+        k = 0
+        for oy in range(-1, 2):
+            yy = cy + oy
+            if yy < 0 or yy >= ncy:
+                continue
+            x_lo = max(cx - 1, 0)
+            x_hi = min(cx + 1, ncx - 1)
+            # cells x_lo..x_hi of one row are adjacent in the sorted order
+            for s in range(start[yy * ncx + x_lo], start[yy * ncx + x_hi + 1]):
+                dx = xi - xs[s]
+                dy = yi - ys[s]
+                d2 = dx * dx + dy * dy
+                if d2 < r2max:
+                    r = math.sqrt(d2)  # the strict test on r itself, as the book does
+                    j = order[s]
+                    if r < radius and j != i:
+                        if k < cap:
+                            nbr[i, k] = j
+                            dist[i, k] = r
+                        k += 1
+        cnt[i] = k
+        # insertion sort of the row by index: canonical summation order
+        m = min(k, cap)
+        for a in range(1, m):
+            ja = nbr[i, a]
+            ra = dist[i, a]
+            b = a - 1
+            while b >= 0 and nbr[i, b] > ja:
+                nbr[i, b + 1] = nbr[i, b]
+                dist[i, b + 1] = dist[i, b]
+                b -= 1
+            nbr[i, b + 1] = ja
+            dist[i, b + 1] = ra
+
+
+@njit(cache=True)
+def find_neighbours_into(x: np.ndarray, radius: float, lo: float, hi: float, nbr: np.ndarray,
+                         dist: np.ndarray, cnt: np.ndarray) -> int:
+    """Fill preallocated rows with all j != i, |x_i - x_j| < radius, in the box [lo, hi]^2 [m].
+
+    Returns the largest row length found; when it exceeds nbr.shape[1] the rows are truncated and
+    the caller must enlarge them and search again.
+    """
+    origin = lo - radius
+    ncx = int(math.ceil((hi - lo) / radius)) + 3
+    start, order, cell_of = bin_particles(x, origin, origin, radius, ncx, ncx)
+    _fill_rows(x, radius, start, order, cell_of, ncx, ncx, nbr, dist, cnt)
+    return cnt.max() if x.shape[0] > 0 else 0
+
+
+@njit(cache=True)
+def find_neighbours(x: np.ndarray, radius: float, lo: float, hi: float,
+                    cap: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All j != i with |x_i - x_j| < radius, for particles in the box [lo, hi]^2 [m].
+
+    Returns (nbr (N, cap') int32, dist (N, cap') [m], cnt (N,)) with rows padded beyond cnt[i].
+    """
+    n = x.shape[0]
+    cnt = np.zeros(n, np.int64)
+    while True:
+        # int32 rows, as the solver's: one compiled specialisation serves both
+        nbr = np.empty((n, cap), np.int32)
+        dist = np.empty((n, cap))
+        need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)
+        if need <= cap:
+            return nbr, dist, cnt
+        cap = int(need) + 8
+
+
+# Verlet candidate rows: cand (N, cap) int32 ascending j, ncand (N,), xref (N, 2) positions at
+# the last build [m] (nan: never built), dist (N, cap) scratch of the build [m].
+VerletRows = namedtuple("VerletRows", ["cand", "ncand", "xref", "dist"])
+# The exact pairs of one evaluation: nbr (N, cap) int32, cnt (N,), w = W_ij [1/m^2] and
+# gx, gy = grad_i W_ij [1/m^3], filled by a scheme's first pass and read by the later ones.
+PairRows = namedtuple("PairRows", ["nbr", "cnt", "w", "gx", "gy"])
+
+
+@njit(cache=True)
+def new_verlet_rows(n: int, cap: int) -> VerletRows:
+    """Empty candidate rows for n particles with capacity cap; the first refresh builds them."""
+    return VerletRows(np.empty((n, cap), np.int32), np.zeros(n, np.int64),
+                      np.full((n, 2), np.nan), np.empty((n, cap)))
+
+
+@njit(cache=True)
+def new_pair_rows(n: int, cap: int) -> PairRows:
+    """Pair rows for n particles with capacity cap (at least the candidate rows' capacity)."""
+    shape = (n, cap)
+    return PairRows(np.empty(shape, np.int32), np.zeros(n, np.int64), np.empty(shape),
+                    np.empty(shape), np.empty(shape))
+
+
+@njit(cache=True)
+def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float,
+                        rows: VerletRows) -> VerletRows:
+    """(Re)build the candidate rows (radius support + skin [m]) when a fluid particle moved more
+    than skin/2 since the last build, so that they always hold every pair closer than the
+    support; returns the rows, enlarged when a row outgrew them. Walls never move."""
+    moved = 0.0
+    xref = rows.xref
+    for i in range(n_fluid):
+        d2 = (x[i, 0] - xref[i, 0]) ** 2 + (x[i, 1] - xref[i, 1]) ** 2
+        if not d2 <= moved:  # also true for nan (never built)
+            moved = d2
+    if math.sqrt(moved) < 0.5 * skin:
+        return rows
+    nt = x.shape[0]
+    lo = 0.0
+    hi = 0.0
+    for i in range(nt):
+        lo = min(lo, x[i, 0], x[i, 1])
+        hi = max(hi, x[i, 0], x[i, 1])
+    radius = support + skin
+    need = find_neighbours_into(x, radius, lo, hi, rows.cand, rows.dist, rows.ncand)
+    if need > rows.cand.shape[1]:
+        rows = new_verlet_rows(nt, need + 8)
+        find_neighbours_into(x, radius, lo, hi, rows.cand, rows.dist, rows.ncand)
+    rows.xref[:, :] = x
+    return rows
