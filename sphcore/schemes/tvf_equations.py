@@ -1,0 +1,224 @@
+"""The `tvf` scheme's equations (TVF.md: transport-velocity SPH with generalised walls, Adami,
+Hu & Adams 2012 and 2013) as Numba passes composed from one inline function per equation.
+
+Gather loops throughout (results independent of the thread count). One evaluation: Verlet rows
+-> pass 1 over all particles (pairs with 0 < r < 3h and their quintic W, grad W stored once;
+number density, volume, fluid rho and p) -> pass 2 over walls (Shepard pressure, inverse-EOS
+density, ghost velocity) -> the artificial stress of each fluid particle -> pass 3 over fluid
+(momentum and background-pressure accelerations).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+from numba import njit, prange
+
+from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
+from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+
+SKIN = 0.15  # Verlet skin in units of h
+
+# The constants of one run (SI).
+TVFConstants = namedtuple("TVFConstants", [
+    "n_fluid", "h", "mass", "rho0", "nu", "c0", "p0", "pb", "viscous_eps", "length", "dt",
+    "outer"])
+
+
+# --- one function per equation (TVF.md, section named in each docstring) -----------------
+
+@njit(cache=True, inline="always")
+def equation_of_state(c0: float, rho0: float, rho: float) -> float:
+    """Equation of state: p = c0^2 (rho - rho0) [Pa]."""
+    return c0 * c0 * (rho - rho0)
+
+
+@njit(cache=True, inline="always")
+def wall_density(rho0: float, p0: float, p_wall: float) -> float:
+    """Walls: density from the inverse EOS, rho_w = rho0 (p_w/p0 + 1) [kg/m^3]."""
+    return rho0 * (p_wall / p0 + 1.0)
+
+
+@njit(cache=True, inline="always")
+def ghost_velocity(prescribed: float, shepard: float) -> float:
+    """Walls, no slip: u_w^ghost = 2 u_w^prescribed - u_w^ (one component) [m/s]."""
+    return 2.0 * prescribed - shepard
+
+
+@njit(cache=True, inline="always")
+def pair_volume_factor(vi: float, vj: float, mass: float) -> float:
+    """(V_i^2 + V_j^2)/m, common to every acceleration term [m^2/kg]."""
+    return (vi * vi + vj * vj) / mass
+
+
+@njit(cache=True, inline="always")
+def pressure_and_viscosity_means(rho_i: float, rho_j: float, p_i: float, p_j: float,
+                                 nu: float) -> tuple[float, float]:
+    """Pressure: p~_ij = (rho_j p_i + rho_i p_j) / (rho_i + rho_j) [Pa]; viscosity:
+    eta_ij = 2 eta_i eta_j / (eta_i + eta_j) with eta = rho nu, i.e. 2 nu rho_i rho_j /
+    (rho_i + rho_j) [Pa s] (one division serves both)."""
+    inv = 1.0 / (rho_i + rho_j)
+    return (rho_j * p_i + rho_i * p_j) * inv, 2.0 * nu * rho_i * rho_j * inv
+
+
+@njit(cache=True, inline="always")
+def viscous_factor(eta_ij: float, f_ij: float, r2: float, eps_h2: float) -> float:
+    """Viscosity: eta_ij F_ij / (r^2 + 0.01 h^2) with F_ij = x_ij . grad_i W_ij; times
+    (V_i^2 + V_j^2)/m (u_i - u_j) it is the term [1/s]."""
+    return eta_ij * f_ij / (r2 + eps_h2)
+
+
+@njit(cache=True, inline="always")
+def artificial_stress(rho: float, ux: float, uy: float, utx: float, uty: float
+                      ) -> tuple[float, float, float, float]:
+    """Artificial stress A = rho u (u~ - u)^T as (A_xx, A_xy, A_yx, A_yy) [Pa]."""
+    dx = utx - ux
+    dy = uty - uy
+    return rho * ux * dx, rho * ux * dy, rho * uy * dx, rho * uy * dy
+
+
+# --- the passes ------------------------------------------------------------------------
+
+@njit(cache=True, parallel=True)
+def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr, cnt, w,
+                 gx, gy):
+    """Density and volume: V_i = 1 / sum_j W_ij over all particles (self included) [m^2]; fluid
+    rho = m/V [kg/m^3] and p from the EOS. Filters the candidates to the pairs 0 < r < 3h,
+    storing j, W_ij and grad_i W_ij; dmin = nearest fluid neighbour of each fluid particle [m]."""
+    radius = QUINTIC_SUPPORT * h
+    inv_h = 1.0 / h
+    sigma = quintic_sigma(h)
+    w0 = quintic_w(0.0, h)
+    for i in prange(x.shape[0]):
+        total = w0
+        near = math.inf
+        xi = x[i, 0]
+        yi = x[i, 1]
+        k = 0
+        for c in range(ncand[i]):
+            j = cand[i, c]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            r = math.sqrt(dx * dx + dy * dy)
+            wij, f = quintic_pair(r, radius, inv_h, sigma)
+            total += wij
+            keep = 0.0 < r < radius
+            near = min(near, r if (j < n_fluid and keep) else math.inf)
+            nbr[i, k] = j
+            w[i, k] = wij
+            gx[i, k] = f * dx
+            gy[i, k] = f * dy
+            k += keep
+        cnt[i] = k
+        vol[i] = 1.0 / total
+        if i < n_fluid:
+            rho[i] = mass / vol[i]
+            p[i] = equation_of_state(c0, rho0, rho[i])
+        dmin[i] = near
+
+
+@njit(cache=True, parallel=True)
+def wall_pass(n_fluid, rho0, p0, u, u_wall, nbr, cnt, w, rho, p, u_ghost):
+    """Generalised walls over fluid neighbours only: p_w = sum p_f W / sum W (0 without fluid
+    neighbours), rho_w from the inverse EOS, u_ghost = 2 u_prescribed - sum u_f W / sum W."""
+    nt = nbr.shape[0]
+    for i in prange(n_fluid, nt):
+        sw = 0.0
+        sp = 0.0
+        sx = 0.0
+        sy = 0.0
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            if j < n_fluid:
+                wij = w[i, k]
+                sw += wij
+                sp += p[j] * wij
+                sx += u[j, 0] * wij
+                sy += u[j, 1] * wij
+        pw = sp / sw if sw > 0.0 else 0.0
+        ux = sx / sw if sw > 0.0 else 0.0
+        uy = sy / sw if sw > 0.0 else 0.0
+        p[i] = pw
+        rho[i] = wall_density(rho0, p0, pw)
+        u_ghost[i, 0] = ghost_velocity(u_wall[i, 0], ux)
+        u_ghost[i, 1] = ghost_velocity(u_wall[i, 1], uy)
+
+
+@njit(cache=True, parallel=True)
+def stress_pass(n_fluid, rho, u, ut, stress):
+    """Artificial stress A = rho u (u~ - u)^T of every fluid particle, (xx, xy, yx, yy)."""
+    for i in prange(n_fluid):
+        a = artificial_stress(rho[i], u[i, 0], u[i, 1], ut[i, 0], ut[i, 1])
+        for c in range(4):
+            stress[i, c] = a[c]
+
+
+@njit(cache=True, parallel=True)
+def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, gx, gy, a, ab):
+    """Fluid accelerations [m/s^2]: a = pressure (all j) + viscosity (fluid j) + no slip (wall
+    j, with u_ghost) + artificial stress (fluid j); ab = background pressure (all j)."""
+    n_fluid = k_.n_fluid
+    mass = k_.mass
+    nu = k_.nu
+    eps_h2 = k_.viscous_eps * k_.h * k_.h
+    for i in prange(n_fluid):
+        vi = vol[i]
+        ri = rho[i]
+        pi = p[i]
+        uxi = u[i, 0]
+        uyi = u[i, 1]
+        axx = stress[i, 0]
+        axy = stress[i, 1]
+        ayx = stress[i, 2]
+        ayy = stress[i, 3]
+        xi = x[i, 0]
+        yi = x[i, 1]
+        ax = 0.0
+        ay = 0.0
+        bx = 0.0
+        by = 0.0
+        for k in range(cnt[i]):
+            j = nbr[i, k]
+            wx = gx[i, k]
+            wy = gy[i, k]
+            g = pair_volume_factor(vi, vol[j], mass)
+            pt, eta_ij = pressure_and_viscosity_means(ri, rho[j], pi, p[j], nu)
+            ax -= g * pt * wx
+            ay -= g * pt * wy
+            bx -= g * wx
+            by -= g * wy
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            gv = g * viscous_factor(eta_ij, dx * wx + dy * wy, dx * dx + dy * dy, eps_h2)
+            if j < n_fluid:
+                ax += gv * (uxi - u[j, 0])
+                ay += gv * (uyi - u[j, 1])
+                hg = 0.5 * g
+                ax += hg * ((axx + stress[j, 0]) * wx + (axy + stress[j, 1]) * wy)
+                ay += hg * ((ayx + stress[j, 2]) * wx + (ayy + stress[j, 3]) * wy)
+            else:
+                ax += gv * (uxi - u_ghost[j, 0])
+                ay += gv * (uyi - u_ghost[j, 1])
+        a[i, 0] = ax
+        a[i, 1] = ay
+        ab[i, 0] = k_.pb * bx
+        ab[i, 1] = k_.pb * by
+
+
+@njit(cache=True)
+def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stress, a, ab):
+    """One evaluation at x with momentum velocity u and transport velocity ut: volumes, fluid
+    rho and p, wall p/rho/ghost velocity, then a and ab. Returns (rows, pairs, min fluid-fluid
+    distance [m]); either set of rows may have been enlarged."""
+    nt = x.shape[0]
+    rows = refresh_verlet_rows(x, k_.n_fluid, QUINTIC_SUPPORT * k_.h, SKIN * k_.h, rows)
+    if pairs.nbr.shape[1] < rows.cand.shape[1]:
+        pairs = new_pair_rows(nt, rows.cand.shape[1])
+    nbr, cnt, w, gx, gy = pairs
+    density_pass(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, k_.mass, k_.c0, k_.rho0, vol, rho,
+                 p, dmin, nbr, cnt, w, gx, gy)
+    wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, w, rho, p, u_ghost)
+    stress_pass(k_.n_fluid, rho, u, ut, stress)
+    acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, gx, gy, a, ab)
+    return rows, pairs, dmin[:k_.n_fluid].min()
