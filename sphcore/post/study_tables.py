@@ -1,0 +1,116 @@
+"""The study's tables from every case's outputs: metrics (with the common-mask measures and
+steadiness), metrics over time, the seed summary with intervals, and the verdicts."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import PostConfig
+from .fields import read_series
+from .metrics import read_metrics, sort_cases
+from .statistics import mean_interval, wilson_interval
+from .verdicts import common_mask, evaluate_per_scheme, lid_corner_mask, masked_rms, steadiness
+
+COMMON = "common_rms_error_over_U"
+COMMON_NO_CORNERS = "common_rms_error_no_lid_corners_over_U"
+SUMMARY_METRICS = (COMMON, COMMON_NO_CORNERS, "rms_abs_error_over_U", "l1_abs_error_over_U",
+                   "max_abs_error_over_U", "rms_vector_error_over_U", "profile_rms_error_over_U",
+                   "profile_noise_over_U", "profile_bias_over_U")
+
+
+def read_series_tables(paths: Iterable[str | Path]) -> pd.DataFrame:
+    """metrics_over_time.csv of every case in one table, sorted like the cases."""
+    frames = [pd.read_csv(p) for p in paths]
+    if not frames:
+        return pd.DataFrame()
+    df = pd.concat(frames, ignore_index=True)
+    return sort_cases(df).sort_values(["scheme", "case_id", "instant"], kind="stable",
+                                      key=lambda c: c if c.name != "case_id" else c.map(
+                                          {k: i for i, k in enumerate(dict.fromkeys(df[
+                                              "case_id"]))})).reset_index(drop=True)
+
+
+def add_common_mask_measures(series: pd.DataFrame, fields_paths: Sequence[str | Path],
+                             cfg: PostConfig) -> tuple[pd.DataFrame, float]:
+    """Add the RMS of e_abs over the common mask (the grid points valid in every complete
+    case at every instant, so that every case is judged on the same area) and over the same
+    mask without the lid corners, per (case, instant). Returns the table and the common
+    mask's share of the grid."""
+    grids = dict(read_series(path) for path in fields_paths)
+    done = set(map(tuple, series.loc[series["status"] == "complete",
+                                     ["scheme", "case_id"]].to_numpy()))
+    valid = [g["valid"] for key, states in grids.items() if key in done for g in states]
+    if not valid:
+        return series.assign(**{COMMON: math.nan, COMMON_NO_CORNERS: math.nan}), math.nan
+    mask = common_mask(valid)
+    n = mask.shape[0]
+    grid = (np.arange(n) + 0.5) / n
+    no_corners = mask & lid_corner_mask(grid, cfg.corner_radius)
+    rows = []
+    for (scheme, case), states in grids.items():
+        for g in states:
+            rows.append({"scheme": scheme, "case_id": case, "instant": int(g["instant"]),
+                         COMMON: masked_rms(g["e_abs"], mask),
+                         COMMON_NO_CORNERS: masked_rms(g["e_abs"], no_corners)})
+    extra = pd.DataFrame(rows)
+    out = series.drop(columns=[c for c in (COMMON, COMMON_NO_CORNERS) if c in series])
+    return out.merge(extra, on=["scheme", "case_id", "instant"], how="left"), \
+        float(mask.mean())
+
+
+def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
+                  ) -> pd.DataFrame:
+    """The per-case table with the common-mask measures of the last instant and the
+    steadiness columns (error and kinetic-energy change over the last third, steady)."""
+    last = series.sort_values("instant").groupby(["scheme", "case_id"]).tail(1)
+    keep = last[["scheme", "case_id", COMMON, COMMON_NO_CORNERS]]
+    out = metrics.drop(columns=[c for c in (COMMON, COMMON_NO_CORNERS) if c in metrics])
+    out = out.merge(keep, on=["scheme", "case_id"], how="left")
+    ke = {(r.scheme, r.case_id): r.kinetic_energy_change_last_third
+          for r in metrics.itertuples()} if "kinetic_energy_change_last_third" in metrics else {}
+    steady = steadiness(series, ke, cfg.steady_tolerance).drop(
+        columns="kinetic_energy_change_last_third")
+    out = out.merge(steady, on=["scheme", "case_id"], how="left")
+    return sort_cases(out)
+
+
+def seed_summary(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Per (scheme, distribution, n, relaxed): runs, complete runs, the divergence rate with
+    its 95 % Wilson interval, and for each summary metric the mean, sample std and 95 %
+    bootstrap interval of the mean over the complete runs (NaN spread with one seed)."""
+    keys = ["scheme", "distribution", "n", "relaxed"]
+    rows = []
+    for group, sub in metrics.groupby(keys, sort=False):
+        done = sub[sub["status"] == "complete"]
+        div = wilson_interval(int((sub["status"] != "complete").sum()), len(sub))
+        row = dict(zip(keys, group, strict=True), n_seeds=len(sub), n_complete=len(done),
+                   divergence_rate=div.value, divergence_lo=div.lo, divergence_hi=div.hi)
+        for m in SUMMARY_METRICS:
+            if m not in done:
+                continue
+            iv = mean_interval(done[m])
+            row[f"{m}_mean"] = iv.value
+            row[f"{m}_std"] = float(done[m].std(ddof=1)) if len(done) > 1 else math.nan
+            row[f"{m}_lo"], row[f"{m}_hi"] = iv.lo, iv.hi
+        rows.append(row)
+    return sort_cases(pd.DataFrame(rows).assign(seed=0)).drop(columns="seed")
+
+
+def build_tables(metrics_paths: Sequence[str | Path], series_paths: Sequence[str | Path],
+                 fields_paths: Sequence[str | Path], cfg: PostConfig) -> dict[str, pd.DataFrame]:
+    """Every table of the study: metrics, metrics_over_time, metrics_summary, claims,
+    claim_parts, claims_over_time (results/tables/<name>.csv)."""
+    metrics = read_metrics(metrics_paths)
+    series = read_series_tables(series_paths)
+    series, share = add_common_mask_measures(series, fields_paths, cfg)
+    metrics = final_metrics(metrics, series, cfg).assign(common_mask_share=share)
+    claims, parts, over_time = evaluate_per_scheme(series, cfg)
+    return {"metrics": metrics, "metrics_over_time": series,
+            "metrics_summary": seed_summary(metrics), "claims": claims,
+            "claim_parts": parts, "claims_over_time": over_time}
+

@@ -1,0 +1,356 @@
+"""The paper's six claims decided per scheme on intervals over seeds, at every stored instant
+and on the average of the last instants, on several measures (docs/postprocessing.md)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..params import DISTRIBUTIONS
+from .config import PostConfig
+from .statistics import Interval, ratio_interval, wilson_interval
+
+CLAIMS = {
+    1: "A regular distribution gives the least noisy results.",
+    2: "A random distribution gives the noisiest results.",
+    3: "20x20 is too coarse: clearly larger error than 40x40 for every distribution.",
+    4: "Going from 60x60 to 80x80 lowers the quality, especially for the random distribution.",
+    5: "Pre-relaxing the 60x60 random case brings no improvement.",
+    6: "A regular, fine distribution gives the best overall result.",
+}
+NOISE = "profile_noise_over_U"
+PRIMARY_ERROR = "common_rms_error_over_U"
+# the error measures claims 3, 4 and 6 are tested on, the primary one first
+ERROR_MEASURES = (PRIMARY_ERROR, "common_rms_error_no_lid_corners_over_U",
+                  "l1_abs_error_over_U", "max_abs_error_over_U", "rms_vector_error_over_U",
+                  "profile_rms_error_over_U")
+VERDICTS = ("reproduced", "partly reproduced", "not reproduced", "undecided")
+YES, NO, UNDECIDED = "yes", "no", "undecided"
+
+
+@dataclass(frozen=True)
+class Part:
+    """One comparison behind a claim: ratio num/den of a measure against a threshold."""
+
+    label: str
+    measure: str
+    ratio: Interval
+    threshold: float
+    answer: str  # yes (above the threshold), no (below), undecided (the interval straddles)
+
+
+class Sample:
+    """Per-run values of one time selection: ``table`` has one row per run with the id
+    columns, status and the measure columns (already averaged over the selected instants)."""
+
+    def __init__(self, table: pd.DataFrame) -> None:
+        self.table = table
+        self.complete = table[table["status"] == "complete"] if not table.empty else table
+
+    def values(self, measure: str, dist: str, n: int, relaxed: bool = False) -> pd.Series:
+        """The measure over seeds (indexed by seed) of the complete runs of one case group."""
+        t = self.complete
+        if t.empty or measure not in t:
+            return pd.Series(dtype=float)
+        sel = t[(t["distribution"] == dist) & (t["n"] == n) & (t["relaxed"] == relaxed)]
+        return sel.set_index("seed")[measure].astype(float)
+
+    def divergence(self, dist: str, n: int, relaxed: bool = False) -> Interval:
+        """The share of diverged runs of a case group, with its Wilson interval."""
+        t = self.table
+        sel = t[(t["distribution"] == dist) & (t["n"] == n) & (t["relaxed"] == relaxed)]
+        return wilson_interval(int((sel["status"] != "complete").sum()), len(sel))
+
+    def seeds(self) -> int:
+        return int(self.table["seed"].nunique()) if not self.table.empty else 0
+
+
+def answer(ratio: Interval, threshold: float) -> str:
+    """yes when the ratio's interval (its value, with one seed) lies above the threshold, no
+    when below, undecided when it straddles it or cannot be computed."""
+    if not math.isfinite(ratio.value):
+        return UNDECIDED
+    if ratio.above(threshold):
+        return YES
+    if ratio.below(threshold):
+        return NO
+    return UNDECIDED
+
+
+def compare(sample: Sample, label: str, measure: str, num: tuple, den: tuple,
+            threshold: float) -> Part:
+    """Part "measure(num) / measure(den) > threshold", paired by seed when both groups ran
+    the same seeds. ``num``, ``den``: (distribution, n, relaxed)."""
+    a, b = sample.values(measure, *num), sample.values(measure, *den)
+    paired = len(a) > 1 and sorted(a.index) == sorted(b.index)
+    if paired:
+        b = b.loc[a.index]
+    r = ratio_interval(a.to_numpy(), b.to_numpy(), paired=paired)
+    return Part(label, measure, r, threshold, answer(r, threshold))
+
+
+def combine(answers: Sequence[str]) -> str:
+    """A claim from its parts: all yes -> reproduced, all no -> not reproduced, yes and no
+    mixed -> partly reproduced, otherwise (an undecided part, none contradicting) undecided."""
+    yes, no = answers.count(YES), answers.count(NO)
+    if yes and no:
+        return "partly reproduced"
+    if not answers or answers.count(UNDECIDED):
+        return "undecided"
+    return "reproduced" if yes else "not reproduced"
+
+
+def _resolutions(sample: Sample, low: int) -> list[int]:
+    t = sample.table
+    return sorted(int(n) for n in set(t["n"]) if n >= low) if not t.empty else []
+
+
+def _have(sample: Sample, groups: Sequence[tuple]) -> bool:
+    return all(len(sample.values(NOISE, *g)) or len(sample.values(PRIMARY_ERROR, *g))
+               for g in groups)
+
+
+def claim_order(sample: Sample, cfg: PostConfig, cid: int) -> list[Part]:
+    """Claims 1 and 2: regular least noisy / random noisiest at every n >= claim_min_n."""
+    target = "regular" if cid == 1 else "random"
+    parts = []
+    for n in _resolutions(sample, cfg.claim_min_n):
+        for d in (x for x in DISTRIBUTIONS if x != target):
+            num, den = ((d, n, False), (target, n, False)) if cid == 1 else \
+                ((target, n, False), (d, n, False))
+            parts.append(compare(sample, f"noise {num[0]}/{den[0]} at {n}²", NOISE, num, den,
+                                 cfg.claim_order_ratio))
+    return parts
+
+
+def claim_coarse(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
+    """Claim 3: error(20²)/error(40²) > claim_clear_ratio for every distribution."""
+    return [compare(sample, f"{d} 20²/40²", measure, (d, 20, False), (d, 40, False),
+                    cfg.claim_clear_ratio)
+            for d in DISTRIBUTIONS if _have(sample, [(d, 20, False), (d, 40, False)])]
+
+
+def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
+    """Claim 4, per layout: error(80²)/error(60²) > claim_worse_ratio, a divergence at 80²
+    (more frequent than at 60²) counting as lower quality; then "especially random": the
+    random ratio above every other layout's."""
+    parts = []
+    for d in DISTRIBUTIONS:
+        if not len(sample.table[(sample.table["distribution"] == d)
+                                & sample.table["n"].isin([60, 80])]):
+            continue
+        part = compare(sample, f"{d} 80²/60²", measure, (d, 80, False), (d, 60, False),
+                       cfg.claim_worse_ratio)
+        hi, lo = sample.divergence(d, 80), sample.divergence(d, 60)
+        if hi.value > 0 and (not math.isfinite(lo.value) or hi.value > lo.value):
+            part = Part(f"{d} 80²/60² (80² diverged in {hi.value:.0%} of runs)", measure,
+                        part.ratio, part.threshold, YES)
+        parts.append(part)
+    ratios = {p.label.split()[0]: p.ratio.value for p in parts}
+    if "random" in ratios and len(ratios) > 1:
+        others = [v for k, v in ratios.items() if k != "random"]
+        top = math.isfinite(ratios["random"]) and all(ratios["random"] > v for v in others)
+        parts.append(Part("random's ratio the largest", measure,
+                          Interval(ratios["random"], math.nan, math.nan, 1),
+                          max(others), YES if top else NO))
+    return parts
+
+
+def claim_relaxed(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
+    """Claim 5 on one measure: relaxed / unrelaxed random 60² > 1 - claim_improvement."""
+    if not _have(sample, [("random", 60, True), ("random", 60, False)]):
+        return []
+    return [compare(sample, "random 60² relaxed/unrelaxed", measure, ("random", 60, True),
+                    ("random", 60, False), 1.0 - cfg.claim_improvement)]
+
+
+def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
+    """Claim 6 on one measure: the best (lowest, mean over seeds) unrelaxed case with
+    n >= claim_min_n is regular with n >= claim_fine_n, beyond the interval of the ratio
+    best-other / best-regular-fine."""
+    groups = [(d, n, False) for n in _resolutions(sample, cfg.claim_min_n)
+              for d in DISTRIBUTIONS]
+    means = {g: sample.values(measure, *g).mean() for g in groups}
+    means = {g: m for g, m in means.items() if math.isfinite(m)}
+    fine = {g: m for g, m in means.items() if g[0] == "regular" and g[1] >= cfg.claim_fine_n}
+    rest = {g: m for g, m in means.items() if g not in fine}
+    if not fine or not rest:
+        return []
+    best_fine = min(fine, key=fine.get)
+    best_rest = min(rest, key=rest.get)
+    part = compare(sample, f"best other {best_rest[0]}_{best_rest[1]} / best regular fine "
+                   f"regular_{best_fine[1]}", measure, best_rest, best_fine, 1.0)
+    return [part]
+
+
+@dataclass
+class ClaimResult:
+    """One claim at one time selection: its verdict, per-measure verdicts and parts."""
+
+    verdict: str
+    by_measure: dict[str, str]
+    parts: list[Part]
+    primary: str
+
+
+def decide(sample: Sample, cfg: PostConfig, cid: int) -> ClaimResult:
+    """The verdict of claim ``cid`` on one sample (see the claim functions for the parts)."""
+    if cid in (1, 2):
+        parts = claim_order(sample, cfg, cid)
+        return ClaimResult(combine([p.answer for p in parts]), {NOISE: combine(
+            [p.answer for p in parts])}, parts, NOISE)
+    if cid == 5:
+        by, parts = {}, []
+        for m in (PRIMARY_ERROR, NOISE):
+            ps = claim_relaxed(sample, cfg, m)
+            by[m] = combine([p.answer for p in ps])
+            parts += ps
+        # error and noise reported apart; the claim holds fully only when both show no gain
+        return ClaimResult(combine([p.answer for p in parts]), by, parts, PRIMARY_ERROR)
+    rule = {3: claim_coarse, 4: claim_fine, 6: claim_best}[cid]
+    measures = (*ERROR_MEASURES, NOISE) if cid == 6 else ERROR_MEASURES
+    by, parts = {}, []
+    for m in measures:
+        ps = rule(sample, cfg, m)
+        by[m] = combine([p.answer for p in ps])
+        parts += ps
+    if cid == 6:
+        # claim 6 is about the overall result: lowest error on the primary measure and lowest
+        # noise together
+        answers = [p.answer for p in parts if p.measure in (PRIMARY_ERROR, NOISE)]
+        return ClaimResult(combine(answers), by, parts, PRIMARY_ERROR)
+    return ClaimResult(by[PRIMARY_ERROR], by, parts, PRIMARY_ERROR)
+
+
+def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
+    """One row per run: the measures averaged over the given instants (1 = first stored)."""
+    sub = series[series["instant"].isin(list(instants))]
+    ids = ["scheme", "case_id", "distribution", "n", "seed", "relaxed"]
+    num = [c for c in sub.columns if c not in ids and c not in ("status", "instant")
+           and pd.api.types.is_numeric_dtype(sub[c])]
+    table = sub.groupby(ids, sort=False)[num].mean().reset_index()
+    status = sub.groupby(ids, sort=False)["status"].last().reset_index()
+    return Sample(table.merge(status, on=ids))
+
+
+def instants_after(series: pd.DataFrame, spin_up_s: float) -> list[int]:
+    """The instants whose time (largest over the runs) is at or after the spin-up time."""
+    last_times = series.groupby("instant")["time_s"].max()
+    return [int(k) for k, t in last_times.items() if t >= spin_up_s - 1e-12]
+
+
+def _values_text(parts: Sequence[Part], measure: str) -> str:
+    out = []
+    for p in parts:
+        if p.measure != measure:
+            continue
+        r = p.ratio
+        band = f" [{r.lo:.3g}, {r.hi:.3g}]" if r.spread else ""
+        out.append(f"{p.label}: {r.value:.3g}{band} ({p.answer})")
+    return "; ".join(out)
+
+
+def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
+             ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(claims, claim_parts, claims_over_time) for one scheme's metrics over time.
+
+    The main verdict uses the measures averaged over the last ``claim_average_last`` instants;
+    every instant after ``spin_up_s`` is judged on its own for ``holds_at``."""
+    cfg = cfg or PostConfig()
+    scheme = str(series["scheme"].iloc[0]) if not series.empty else "paper"
+    series = series.assign(relaxed=series["relaxed"].astype(bool), n=series["n"].astype(int))
+    all_instants = sorted(int(k) for k in series["instant"].unique())
+    judged = instants_after(series, cfg.spin_up_s)
+    final = Sample(pd.DataFrame()) if not all_instants else \
+        select(series, all_instants[-cfg.claim_average_last:])
+    rows, part_rows, time_rows = [], [], []
+    one_seed = final.seeds() <= 1
+    for cid, text in CLAIMS.items():
+        res = decide(final, cfg, cid)
+        over_time = []
+        for k in judged:
+            r = decide(select(series, [k]), cfg, cid)
+            t = float(series.loc[series["instant"] == k, "time_s"].max())
+            over_time.append(r.verdict)
+            time_rows.append({"scheme": scheme, "claim_id": cid, "instant": k, "time_s": t,
+                              "verdict": r.verdict})
+        holds = sum(v == "reproduced" for v in over_time)
+        by = res.by_measure
+        rows.append({
+            "scheme": scheme, "claim_id": cid, "claim": text, "verdict": res.verdict,
+            "measure": res.primary,
+            "holds_at": f"holds at {holds} of {len(over_time)} times",
+            "times_holding": holds, "times_judged": len(over_time),
+            "holds_on": ", ".join(m for m, v in by.items() if v == "reproduced"),
+            "fails_on": ", ".join(m for m, v in by.items() if v == "not reproduced"),
+            "partly_or_undecided_on": ", ".join(m for m, v in by.items()
+                                                if v in ("partly reproduced", "undecided")),
+            "by_measure": "; ".join(f"{m}: {v}" for m, v in by.items()),
+            "seeds": final.seeds(), "one_seed": one_seed,
+            "values": _values_text(res.parts, res.primary) if cid != 5 else
+            "; ".join(_values_text(res.parts, m) for m in (PRIMARY_ERROR, NOISE)),
+            "averaged_instants": len(all_instants[-cfg.claim_average_last:]),
+        })
+        for p in res.parts:
+            part_rows.append({"scheme": scheme, "claim_id": cid, "measure": p.measure,
+                              "part": p.label, "ratio": p.ratio.value, "lo": p.ratio.lo,
+                              "hi": p.ratio.hi, "runs": p.ratio.n, "threshold": p.threshold,
+                              "answer": p.answer})
+    return pd.DataFrame(rows), pd.DataFrame(part_rows), pd.DataFrame(time_rows)
+
+
+def evaluate_per_scheme(series: pd.DataFrame, cfg: PostConfig | None = None
+                        ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """``evaluate`` for each scheme of ``series``, the tables stacked in scheme order."""
+    out: list[list[pd.DataFrame]] = [[], [], []]
+    for _, sub in series.groupby("scheme", sort=False):
+        for k, table in enumerate(evaluate(sub, cfg)):
+            out[k].append(table)
+    return tuple(pd.concat(t, ignore_index=True) if t else pd.DataFrame() for t in out)
+
+
+def common_mask(grids: Sequence[np.ndarray]) -> np.ndarray:
+    """The grid points valid in every one of ``grids`` (boolean arrays of one shape)."""
+    mask = np.ones_like(grids[0], dtype=bool)
+    for g in grids:
+        mask &= np.asarray(g, dtype=bool)
+    return mask
+
+
+def lid_corner_mask(grid: np.ndarray, radius: float) -> np.ndarray:
+    """True away from the two lid corners: grid points farther than ``radius`` (units of L)
+    from (0, 1) and (1, 1); [iy, ix] on the cell-centred grid x/L = y/L = ``grid``."""
+    x, y = np.meshgrid(grid, grid, indexing="xy")
+    return (np.hypot(x, y - 1.0) > radius) & (np.hypot(x - 1.0, y - 1.0) > radius)
+
+
+def masked_rms(field: np.ndarray, mask: np.ndarray) -> float:
+    """RMS of ``field`` over the points of ``mask`` (NaN when none)."""
+    vals = np.asarray(field)[mask]
+    vals = vals[np.isfinite(vals)]
+    return float(np.sqrt(np.mean(vals**2))) if vals.size else math.nan
+
+
+def steadiness(series: pd.DataFrame, history_change: dict[Any, float],
+               tolerance: float) -> pd.DataFrame:
+    """Per run: the change of the primary error over the last third of the run (last instant
+    against the instant nearest 2/3 of the end time), the kinetic-energy change over the same
+    span (``history_change``, keyed by (scheme, case_id)), and ``steady`` when both are within
+    ``tolerance`` in magnitude."""
+    rows = []
+    for (scheme, case), g in series.groupby(["scheme", "case_id"], sort=False):
+        g = g.sort_values("time_s")
+        t_end = float(g["time_s"].iloc[-1])
+        ref = g.iloc[int(np.argmin(np.abs(g["time_s"].to_numpy() - 2.0 * t_end / 3.0)))]
+        last = float(g[PRIMARY_ERROR].iloc[-1])
+        change = (last - float(ref[PRIMARY_ERROR])) / last if last else math.nan
+        ke = history_change.get((scheme, case), math.nan)
+        steady = bool(abs(change) < tolerance and abs(ke) < tolerance)
+        rows.append({"scheme": scheme, "case_id": case, "error_change_last_third": change,
+                     "kinetic_energy_change_last_third": ke, "steady": steady})
+    return pd.DataFrame(rows)
