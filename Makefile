@@ -5,13 +5,14 @@ BIN    := $(VENV)/bin
 JOBS   ?= 2
 STAMP  := $(VENV)/.installed
 
-.PHONY: study test lint bench clean help
+.PHONY: study test lint bench validate clean help
 
 help:
 	@echo "make study   create .venv, install, run the whole study (snakemake -j$(JOBS) all)"
 	@echo "make test    create .venv, install, run the test suite"
 	@echo "make lint    ruff check"
 	@echo "make bench   solver throughput benchmark"
+	@echo "make validate  tvf against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
 
 $(BIN)/python:
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run 'make PYTHON=/path/to/python3.11 ...'"; exit 1; }
@@ -34,6 +35,9 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/throughput.py
+
+validate: $(STAMP)
+	$(BIN)/python validation/validate_tvf.py
 
 clean:
 	rm -rf results .snakemake logs

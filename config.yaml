@@ -6,6 +6,7 @@
 study:
   distributions: [regular, pseudorandom, random]   # initial fluid layouts
   resolutions: [20, 40, 60, 80]                    # fluid particles per side (n x n in all)
+  schemes: [paper, tvf]    # SPH schemes: paper (the paper's solver), tvf (a modern one)
   seeds: [1]               # one run per seed for pseudorandom/random (ids get _s{seed} if > 1)
   jitter: 0.3              # pseudo-random shift per coordinate, fraction of the spacing L/n
   boundary: reflect        # pseudo-random shifts mirrored to keep L/(2n) off the walls ("none":
@@ -14,27 +15,38 @@ study:
                            # run.h5 with status "diverged"; tables count it, claims and figures
                            # leave it out) - useful with several seeds
 
-physics:                   # SI units
+physics:                   # SI units; shared by both schemes
   length: 1.0e-3           # cavity side L [m]
   lid_speed: 1.0e-3        # lid velocity U [m/s]
   rho0: 1000.0             # density [kg/m^3]
   eta: 1.0e-3              # dynamic viscosity [Pa s]  (Re = rho0 U L / eta = 1)
-  sound_speed: 0.01        # c in p = c^2 rho [m/s]
 
 numerics:
-  scheme: paper            # the book's shear-cavity solver as FORMULATION.md states it
-  kernel: cubic_spline     # support 2h
-  dt: 2.0e-5               # time step [s]
-  steps: 7500              # time steps (t_end = steps * dt = 0.15 s)
-  snapshot_every: 750      # store (x, v, rho, p) every this many steps (0: none)
+  snapshots: 10            # equally spaced snapshots (x, v, rho, p) stored per run, the last at
+                           # the end (0: none)
   history_every: 1         # time-history sampling [steps]
-  h_factor: 1.0            # smoothing length h in units of the spacing L/n
-  xsph_eps: 0.3            # XSPH coefficient, added once per step (not times dt)
-  wall_r0_factor: 0.5      # Lennard-Jones wall cut-off r0 in units of the spacing
-  wall_strength: 1.0e-2    # D of the wall force [m^2/s^2]
-  wall_p1: 12              # repulsive exponent
-  wall_p2: 4               # attractive exponent
-  e0: 357.1                # initial specific internal energy [J/kg] (fed back into nothing)
+  paper:                   # the book's shear-cavity solver as docs/formulation.md states it
+    sound_speed: 0.01      # c in p = c^2 rho [m/s] (no reference pressure: a uniform 0.1 Pa)
+    dt: 2.0e-5             # time step [s]
+    steps: 7500            # time steps (t_end = steps * dt = 0.15 s) ...
+    t_end: null            # ... or an end time [s], steps = ceil(t_end / dt)
+    h_factor: 1.0          # smoothing length h in units of the spacing L/n
+    xsph_eps: 0.3          # XSPH coefficient, added once per step (not times dt)
+    wall_r0_factor: 0.5    # Lennard-Jones wall cut-off r0 in units of the spacing
+    wall_strength: 1.0e-2  # D of the wall force [m^2/s^2]
+    wall_p1: 12            # repulsive exponent
+    wall_p2: 4             # attractive exponent
+    e0: 357.1              # initial specific internal energy [J/kg] (fed back into nothing)
+    kernel: cubic_spline   # support 2h
+  tvf:                     # transport-velocity SPH with generalised walls (Adami et al. 2012/13)
+    sound_speed: auto      # c0 [m/s]; auto = 10 U max(1, sqrt(n/Re)): 45U..89U for 20^2..80^2
+    background_pressure: auto  # p_b [Pa]; auto = rho0 c0^2
+    dt: auto               # [s]; auto = min(0.25 h/(c0 + U), 0.125 h^2/nu): 2.7e-4..1.95e-5 s
+    t_end: 0.15            # end time [s], the paper's 7500 x 2e-5 s
+    steps: null            # or a number of steps replacing ceil(t_end / dt)
+    h_factor: 1.0          # smoothing length h in units of the spacing L/n
+    viscous_eps: 0.01      # the 0.01 h^2 regularising r^2 in the viscous term [h^2]
+    kernel: quintic_spline # support 3h
 
 resources:
   threads_per_run: 1       # Numba threads per SPH run (-j2 then runs two cases at once)
@@ -42,7 +54,7 @@ resources:
   runtime_min_per_run: 30  # wall time requested per SPH job [min] (cluster profiles)
 
 relaxation:                # the paper's "allowed to reach equilibrium" 60^2 random start
-  cases: [random_60]       # {distribution}_{n} of the study that get a _relaxed twin
+  cases: [random_60]       # {distribution}_{n} of the study that get a _relaxed twin (each scheme)
   ke_fraction: 1.0e-6      # stop once kinetic energy < ke_fraction * its peak ...
   min_steps: 200           # ... but not before this many steps
   max_steps: 40000         # ... and at the latest after this many steps
@@ -69,7 +81,14 @@ postprocessing:
   claim_clear_ratio: 1.2   # "clearly larger error": ratio above this (claim 3)
   claim_worse_ratio: 1.05  # "lowers the quality": error ratio above this (claim 4)
   claim_improvement: 0.10  # relaxed error lower by more than this fraction = improvement (claim 5)
+  spin_up_s: 0.05          # claims are judged at every stored instant from this time on [s]
+  claim_average_last: 3    # main verdicts: metrics averaged over the last 3 instants
+  steady_tolerance: 0.05   # steady: KE and error change < 5 % over the last third of the run
+  corner_radius: 0.1       # lid-corner regions (within 0.1 L of a top corner) left out of one
+                           # error measure
   dpi: 200                 # PNG resolution of the figures
+  animations: true         # a GIF of the particles of every run, frame strips for the report
+  animation_colour_by: stripes  # animations: bands of initial rows (stripes), row, or speed
 
 report:
   title: "Regular or random: the SPH initial particle distribution, reproduced"

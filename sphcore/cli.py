@@ -1,4 +1,5 @@
-"""The ``sphcore`` command: ``sphcore run`` (one cavity run) and ``sphcore info`` (a run file)."""
+"""The ``sphcore`` command: ``run`` (one cavity run of either scheme), ``info`` (a run file's
+summary) and ``export`` (the ParaView sidecar of a run file)."""
 
 from __future__ import annotations
 
@@ -10,105 +11,173 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
+from .params import BOUNDARIES, DISTRIBUTIONS, PARAMS_BY_SCHEME, CaseSpec, params_from_dict
 
-from .params import DISTRIBUTIONS, CaseSpec, SchemeParams
+PHYSICS = ("length", "lid_speed", "rho0", "eta")
+# options that are not scheme parameters (the run, not the physics)
+NOT_PARAMS = {"scheme", "kernel"}
 
-PARAM_HELP = {
-    "length": "cavity side L [m]",
-    "lid_speed": "lid velocity V [m/s]",
-    "rho0": "reference density [kg/m^3]",
-    "eta": "dynamic viscosity [Pa s]",
-    "sound_speed": "c in the equation of state p = c^2 rho [m/s]",
-    "dt": "time step [s]",
-    "steps": "number of time steps",
-    "h_factor": "smoothing length h in units of the lattice spacing L/n",
-    "xsph_eps": "XSPH coefficient (added once per step, not times dt)",
-    "wall_r0_factor": "wall-force cut-off r0 in units of the spacing",
-    "wall_strength": "D of the Lennard-Jones wall force [m^2/s^2]",
-    "wall_p1": "repulsive exponent of the wall force",
-    "wall_p2": "attractive exponent of the wall force",
-    "e0": "initial specific internal energy [J/kg]",
-    "scheme": "SPH scheme ('paper' = the book's shear-cavity solver)",
-    "kernel": "smoothing kernel",
-}
+
+def _int_at_least(lowest: int):
+    """An argparse type: an integer >= lowest (argparse names the option in its message)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < lowest:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lowest}, got {value}")
+        return value
+    return parse
+
+
+def _descriptions() -> dict[str, dict[str, str]]:
+    """Parameter descriptions from the config schema (the one place they are written):
+    {"physics" | "paper" | "tvf": {name: description}}."""
+    from .study import parameter_descriptions
+
+    return parameter_descriptions()
+
+
+def _scheme_options() -> dict[str, set[str]]:
+    """Which parameter options each scheme takes."""
+    return {name: {f.name for f in dataclasses.fields(cls)} - NOT_PARAMS
+            for name, cls in PARAMS_BY_SCHEME.items()}
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="sphcore", description="Lid-driven cavity SPH runs of the initial-distribution study.")
     sub = parser.add_subparsers(dest="command", required=True)
-
-    run = sub.add_parser("run", help="run one cavity case and write an HDF5 run file")
+    run = sub.add_parser(
+        "run", help="run one cavity case and write an HDF5 run file",
+        description="Run one cavity case. Scheme parameters not given keep the scheme's "
+                    "defaults (the values of config.yaml); an option of the other scheme is an "
+                    "error. 'auto' (tvf) resolves per resolution, as TVF.md states.")
+    run.add_argument("--scheme", choices=sorted(PARAMS_BY_SCHEME), default="paper",
+                     help="paper: the paper's solver (docs/formulation.md); tvf: "
+                          "transport-velocity SPH (default paper)")
     run.add_argument("--distribution", choices=DISTRIBUTIONS, default="regular",
                      help="initial fluid layout (default regular)")
-    run.add_argument("--n", type=int, default=40,
+    run.add_argument("--n", type=_int_at_least(2), default=40,
                      help="fluid particles per side, n x n in all (default 40)")
-    run.add_argument("--seed", type=int, default=1, help="random seed of the layout (default 1)")
+    run.add_argument("--seed", type=_int_at_least(0), default=1,
+                     help="random seed of the layout (default 1)")
     run.add_argument("--jitter", type=float, default=0.3,
                      help="pseudo-random shift per coordinate, fraction of the spacing "
                           "(default 0.3)")
-    run.add_argument("--boundary", choices=("reflect", "none"), default="reflect",
+    run.add_argument("--boundary", choices=BOUNDARIES, default="reflect",
                      help="pseudo-random shifts beyond d/2 of a wall are mirrored back "
-                          "(reflect, default) or kept (none: the boundary rows then sit inside "
-                          "the wall force's range and the run explodes)")
+                          "(reflect, default) or kept (none: the paper scheme then explodes)")
     run.add_argument("--config", type=Path,
                      help="YAML/JSON file of scheme parameters (keys as the options below, "
                           "with underscores); options given on the command line win")
-    for f in dataclasses.fields(SchemeParams):
-        run.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, type=type(f.default),
-                         default=None, help=f"{PARAM_HELP[f.name]} (default {f.default!r})")
-    run.add_argument("--snapshot-every", type=int, default=0,
-                     help="store a snapshot every this many steps (default 0: none)")
-    run.add_argument("--history-every", type=int, default=1,
-                     help="store the time history every this many steps (default 1)")
-    run.add_argument("--threads", type=int, default=1,
-                     help="Numba threads for this run (default 1)")
-    run.add_argument("--initial", type=Path,
-                     help="start from the final positions of this run file (at rest)")
-    run.add_argument("--relaxed", action="store_true",
-                     help="mark the run as a pre-relaxed start (case id gets '_relaxed')")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
-    run.add_argument("-o", "--output", type=Path, required=True, help="run file to write (.h5)")
+    docs = _descriptions()
+    owners = _scheme_options()
+    groups = {
+        "both": run.add_argument_group("parameters of both schemes (SI units)"),
+        "paper": run.add_argument_group("parameters of --scheme paper only"),
+        "tvf": run.add_argument_group("parameters of --scheme tvf only"),
+    }
+    for name in sorted(owners["paper"] | owners["tvf"], key=_option_order):
+        in_both = name in owners["paper"] and name in owners["tvf"]
+        group = groups["both" if in_both else ("paper" if name in owners["paper"] else "tvf")]
+        text = docs["physics"].get(name) or "; ".join(
+            f"{s}: {docs[s][name]}" for s in ("paper", "tvf") if name in docs.get(s, {}))
+        group.add_argument(f"--{name.replace('_', '-')}", dest=name, default=None,
+                           help=text or name)
+    opts = run.add_argument_group("run options")
+    opts.add_argument("--snapshot-every", type=_int_at_least(0), default=0,
+                      help="store a snapshot every this many steps (default 0: none)")
+    opts.add_argument("--history-every", type=_int_at_least(1), default=1,
+                      help="store the time history every this many steps (default 1)")
+    opts.add_argument("--threads", type=_int_at_least(1), default=1,
+                      help="Numba threads for this run (default 1)")
+    opts.add_argument("--initial", type=Path,
+                      help="start from the final positions of this run file (at rest)")
+    opts.add_argument("--relaxed", action="store_true",
+                      help="mark the run as a pre-relaxed start (case id gets '_relaxed')")
+    opts.add_argument("--quiet", action="store_true", help="no progress bar")
+    opts.add_argument("-o", "--output", type=Path, required=True, help="run file to write (.h5)")
 
     info = sub.add_parser("info", help="print a run file's attributes and a summary")
     info.add_argument("file", type=Path)
+    export = sub.add_parser("export", help="write the ParaView (XDMF) sidecar of a run file")
+    export.add_argument("--xdmf", type=Path, required=True, metavar="RUN.h5",
+                        help="run file; writes RUN.xdmf (fluid, every snapshot) and "
+                             "RUN.walls.xdmf beside it, both pointing into RUN.h5")
     return parser
 
 
-def _scheme_params(args: argparse.Namespace) -> SchemeParams:
+def _option_order(name: str) -> tuple[int, str]:
+    return (PHYSICS.index(name) if name in PHYSICS else len(PHYSICS), name)
+
+
+def _convert(cls: type, name: str, text: Any) -> Any:
+    """A command-line or --config value as the parameter's type; 'auto' is None (tvf)."""
+    field = {f.name: f for f in dataclasses.fields(cls)}[name]
+    if not isinstance(text, str):
+        return text
+    if text == "auto" and "None" in str(field.type):
+        return None
+    kind = str(field.type)
+    try:
+        if kind.startswith("int"):
+            return int(text)
+        return float(text)
+    except ValueError:
+        raise SystemExit(f"sphcore: --{name.replace('_', '-')} must be a number"
+                         f"{' or auto' if 'None' in kind else ''}, got {text!r}") from None
+
+
+def _scheme_params(args: argparse.Namespace) -> Any:
+    import yaml
+
+    scheme = args.scheme
+    cls = PARAMS_BY_SCHEME[scheme]
+    owners = _scheme_options()
     values: dict[str, Any] = {}
     if args.config is not None:
-        if not args.config.exists():
-            raise SystemExit(f"sphcore: --config file {args.config} does not exist")
+        if not args.config.is_file():
+            raise SystemExit(f"sphcore: --config file {args.config} does not exist (or is not "
+                             "a file)")
         loaded = yaml.safe_load(args.config.read_text()) or {}
         if not isinstance(loaded, dict):
             raise SystemExit(f"sphcore: --config file {args.config} must hold a mapping")
         values.update(loaded)
-    for f in dataclasses.fields(SchemeParams):
-        given = getattr(args, f.name)
-        if given is not None:
-            values[f.name] = given
+    for name in owners["paper"] | owners["tvf"]:
+        given = getattr(args, name)
+        if given is None:
+            continue
+        if name not in owners[scheme]:
+            other = "tvf" if scheme == "paper" else "paper"
+            raise SystemExit(f"sphcore: --{name.replace('_', '-')} belongs to --scheme {other}; "
+                             f"the {scheme} scheme does not use it")
+        values[name] = given
+    if args.t_end is not None and args.steps is not None:
+        raise SystemExit("sphcore: give --t-end or --steps, not both")
+    values = {k: _convert(cls, k, v) if k in owners[scheme] else v for k, v in values.items()}
+    values["scheme"] = scheme
     try:
-        return SchemeParams.from_dict(values)
+        return params_from_dict(values)
     except (TypeError, ValueError) as err:
         raise SystemExit(f"sphcore: {err}") from None
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .integrate import SimulationDiverged
-    from .run import run_case
+    from .cavity.case import run_case
+    from .records import SimulationDiverged
 
     params = _scheme_params(args)
     try:
-        case = CaseSpec(args.distribution, args.n, args.seed, args.jitter, args.boundary)
+        case = CaseSpec(args.distribution, args.n, args.seed, args.jitter, args.boundary,
+                        start="relaxed" if args.relaxed else "layout")
     except ValueError as err:
         raise SystemExit(f"sphcore: {err}") from None
     try:
         data = run_case(case, params, args.output, snapshot_every=args.snapshot_every,
                         history_every=args.history_every, threads=args.threads,
-                        initial_file=args.initial, relaxed=args.relaxed,
-                        progress=not args.quiet)
+                        initial_file=args.initial, progress=not args.quiet)
     except SimulationDiverged as err:
         print(f"sphcore: {err}", file=sys.stderr)
         return 3
@@ -144,13 +213,23 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from .xdmf import walls_path, write_xdmf
+
+    try:
+        out = write_xdmf(args.xdmf)
+    except (ValueError, FileNotFoundError, OSError) as err:
+        print(f"sphcore: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {out} and {walls_path(out)}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sphcore`` console script."""
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    if args.command == "run":
-        return _run(args)
-    return _info(args)
+    return {"run": _run, "info": _info, "export": _export}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ No Snakemake imports: the workflow (workflow/rules/common.smk) and the tests cal
 from __future__ import annotations
 
 import copy
+import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +15,7 @@ import jsonschema
 import pandas as pd
 import yaml
 
-from .params import CaseSpec, SchemeParams
+from .params import SCHEMES, CaseSpec, SchemeParams, TVFParams, params_from_dict
 
 
 class ConfigError(ValueError):
@@ -38,12 +40,56 @@ def _fill_defaults(schema: dict, instance: Any) -> None:
             _fill_defaults(sub, instance[key])
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """YAML loader that rejects a key given twice in one mapping (PyYAML keeps the last)."""
+
+
+def _strict_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        if key in seen:
+            raise ConfigError(f"config key {key!r} is given twice in one block "
+                              f"({node.start_mark.name}, lines {seen[key]} and "
+                              f"{key_node.start_mark.line + 1}); keep one of them.")
+        seen[key] = key_node.start_mark.line + 1
+    return loader.construct_mapping(node, deep=True)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _strict_mapping)
+
+
+def load_yaml_strict(path: str | Path) -> Any:
+    """Read a YAML file, rejecting duplicate keys with an error naming the key, file and lines."""
+    with open(path) as f:
+        return yaml.load(f, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
+def _non_finite(value: Any, path: tuple = ()) -> tuple | None:
+    """The key path of the first non-finite number in a nested config, or None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    items = value.items() if isinstance(value, dict) else \
+        enumerate(value) if isinstance(value, list) else ()
+    for key, sub in items:
+        found = _non_finite(sub, (*path, key))
+        if found is not None:
+            return found
+    return None
+
+
+_WHERE = "Fix it in config.yaml, or in the --config / --configfile value that sets it"
+
+
 def validate_config(config: dict, schema_path: str | Path) -> dict:
     """Validate ``config`` against the schema, fill defaults in place and check cross-key rules.
 
     Raises ConfigError with one sentence naming the offending key and what to do.
     """
     schema = yaml.safe_load(Path(schema_path).read_text())
+    bad = _non_finite(config)
+    if bad is not None:
+        raise ConfigError(f"config key {_key_path(bad)}: must be a finite number. {_WHERE}.")
     validator = jsonschema.Draft202012Validator(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
     if errors:
@@ -52,9 +98,13 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
         if err.validator == "additionalProperties":
             known = sorted(err.schema.get("properties", {}))
             raise ConfigError(f"config key {key}: {err.message}; known keys here: {known}. "
-                              "Fix the spelling in config.yaml.")
-        raise ConfigError(f"config key {key}: {err.message}. Fix this value in config.yaml "
-                          "(see workflow/schemas/config.schema.yaml for the allowed range).")
+                              f"{_WHERE}.")
+        hint = ""
+        if isinstance(err.instance, str) and _looks_numeric(err.instance):
+            hint = (f" YAML reads {err.instance!r} as text: write it with a decimal point "
+                    f"and a signed exponent, e.g. {_yaml_float(err.instance)}.")
+        raise ConfigError(f"config key {key}: {err.message}.{hint} {_WHERE} (allowed values: "
+                          "workflow/schemas/config.schema.yaml).")
     _fill_defaults(schema, config)
     study = config["study"]
     known = {f"{d}_{n}" for d in study["distributions"] for n in study["resolutions"]}
@@ -67,56 +117,110 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
     if relax["min_steps"] > relax["max_steps"]:
         raise ConfigError("config key relaxation.min_steps: must not exceed "
                           "relaxation.max_steps.")
-    num = config["numerics"]
-    if num["wall_p1"] <= num["wall_p2"]:
-        raise ConfigError("config key numerics.wall_p1: must exceed numerics.wall_p2 for a "
-                          "repulsive wall force.")
+    for scheme in SCHEMES:  # the parameter classes own the cross-key rules (wall_p1 > wall_p2)
+        try:
+            scheme_params(config, scheme)
+        except (TypeError, ValueError) as err:
+            named = re.match(r"parameter '(\w+)'", str(err))
+            where = f"numerics.{scheme}" + (f".{named.group(1)}" if named else "")
+            raise ConfigError(f"config key {where}: {err}. {_WHERE}.") from None
     return config
 
 
-def scheme_params(config: dict) -> SchemeParams:
-    """SchemeParams from the physics and numerics blocks (validated config)."""
-    known = set(SchemeParams.__dataclass_fields__)
-    values = {k: v for block in ("physics", "numerics") for k, v in config[block].items()
-              if k in known}
-    return SchemeParams.from_dict(values)
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _yaml_float(text: str) -> str:
+    mantissa, _, exponent = text.lower().partition("e")
+    if "." not in mantissa:
+        mantissa += ".0"
+    if exponent and exponent[0] not in "+-":
+        exponent = "+" + exponent if not exponent.startswith("-") else exponent
+    return mantissa + (f"e{exponent}" if exponent else "")
+
+
+def scheme_params(config: dict, scheme: str = "paper") -> SchemeParams | TVFParams:
+    """The parameters of ``scheme`` from the physics block and numerics.<scheme> (validated
+    config); ``auto`` becomes None (the parameter classes resolve it per resolution)."""
+    block = dict(config.get("numerics", {}).get(scheme, {}))
+    values = {**config["physics"], **{k: (None if v == "auto" else v) for k, v in block.items()}}
+    values["scheme"] = scheme
+    return params_from_dict(values)
 
 
 def case_table(config: dict) -> pd.DataFrame:
-    """One row per run, indexed by case id: distribution, n, seed, relaxed, parent, layout.
+    """One row per run, indexed by ``{scheme}/{case_id}``: scheme, case_id, distribution, n,
+    seed, start, relaxed, parent (the case id whose layout a relaxed twin starts from).
 
-    Ids follow ``{distribution}_{n}``, with ``_s{seed}`` for pseudorandom/random when several
-    seeds are configured (the regular lattice has no randomness: one run), and ``_relaxed`` for
-    the pre-relaxed twins listed in relaxation.cases.
+    Case ids follow ``{distribution}_{n}``, with ``_s{seed}`` for pseudorandom/random when
+    several seeds are configured (the regular lattice has no randomness: one run), and
+    ``_relaxed`` for the pre-relaxed twins listed in relaxation.cases; every scheme of
+    study.schemes runs every case.
     """
     study = config["study"]
     seeds = list(study["seeds"])
     several = len(seeds) > 1
     relax = set(config["relaxation"]["cases"])
     rows = []
-    for dist in study["distributions"]:
-        for n in study["resolutions"]:
-            for seed in ([seeds[0]] if dist == "regular" else seeds):
-                with_seed = several and dist != "regular"
-                base = f"{dist}_{n}" + (f"_s{seed}" if with_seed else "")
-                rows.append(dict(case_id=base, distribution=dist, n=int(n), seed=int(seed),
-                                 relaxed=False, parent=None, with_seed=with_seed))
-                if f"{dist}_{n}" in relax:
-                    rows.append(dict(case_id=f"{base}_relaxed", distribution=dist, n=int(n),
-                                     seed=int(seed), relaxed=True, parent=base,
-                                     with_seed=with_seed))
-    return pd.DataFrame(rows).set_index("case_id", drop=False)
+    for scheme in study.get("schemes", ["paper"]):
+        for dist in study["distributions"]:
+            for n in study["resolutions"]:
+                for seed in ([seeds[0]] if dist == "regular" else seeds):
+                    base = f"{dist}_{n}" + (f"_s{seed}" if several and dist != "regular" else "")
+                    common = dict(scheme=scheme, distribution=dist, n=int(n), seed=int(seed))
+                    rows.append(dict(key=f"{scheme}/{base}", case_id=base, **common,
+                                     start="layout", relaxed=False, parent=None))
+                    if f"{dist}_{n}" in relax:
+                        rows.append(dict(key=f"{scheme}/{base}_relaxed", case_id=f"{base}_relaxed",
+                                         **common, start="relaxed", relaxed=True, parent=base))
+    return pd.DataFrame(rows).set_index("key", drop=False)
 
 
 def case_spec(config: dict, row: Any) -> CaseSpec:
-    """The CaseSpec of one case-table row."""
+    """The CaseSpec of one case-table row, carrying the row's case id."""
     study = config["study"]
     return CaseSpec(row["distribution"], int(row["n"]), int(row["seed"]), study["jitter"],
-                    study["boundary"])
+                    study["boundary"], start=row["start"], case_id=row["case_id"])
 
 
-def case_from_params(params: dict) -> tuple[CaseSpec, bool]:
-    """(CaseSpec, with_seed) from the per-case ``params`` the workflow passes to a step."""
-    spec = CaseSpec(params["distribution"], int(params["n"]), int(params.get("seed", 1)),
-                    float(params.get("jitter", 0.3)), params.get("boundary", "reflect"))
-    return spec, bool(params.get("with_seed", False))
+def case_from_params(params: dict) -> CaseSpec:
+    """The CaseSpec from the per-case ``params`` the workflow passes to a step."""
+    return CaseSpec(params["distribution"], int(params["n"]), int(params.get("seed", 1)),
+                    float(params.get("jitter", 0.3)), params.get("boundary", "reflect"),
+                    start=params.get("start", "layout"), case_id=params["case_id"])
+
+
+def canonical(value: Any) -> Any:
+    """A params value in canonical form (keys sorted, floats normalised), so that a config
+    that only reorders keys or writes a number another way reruns nothing."""
+    if isinstance(value, dict):
+        return {str(k): canonical(value[k]) for k in sorted(value, key=str)}
+    if isinstance(value, list | tuple):
+        return [canonical(v) for v in value]
+    if isinstance(value, float) and value.is_integer() and abs(value) < 2**53:
+        return float(value)
+    return value
+
+
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def parameter_descriptions(schema_path: str | Path = SCHEMA_PATH) -> dict[str, dict[str, str]]:
+    """The schema's descriptions of the physics and per-scheme numerics keys:
+    {"physics": {...}, "paper": {...}, "tvf": {...}} (empty where the schema is absent, as in
+    a non-editable install without the workflow folder)."""
+    path = Path(schema_path)
+    out: dict[str, dict[str, str]] = {"physics": {}, **{s: {} for s in SCHEMES}}
+    if not path.is_file():
+        return out
+    props = yaml.safe_load(path.read_text())["properties"]
+    blocks = {"physics": props["physics"]["properties"],
+              **{s: props["numerics"]["properties"][s]["properties"] for s in SCHEMES}}
+    for block, keys in blocks.items():
+        out[block] = {k: str(v.get("description", "")) for k, v in keys.items()}
+    return out

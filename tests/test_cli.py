@@ -38,3 +38,60 @@ def test_help_explains_units() -> None:
                          capture_output=True, text=True)
     assert res.returncode == 0
     assert "[m/s]" in res.stdout and "time step [s]" in res.stdout
+
+
+def _cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sphcore.cli", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def test_tvf_run_from_the_command_line(tmp_path, capsys) -> None:
+    out = tmp_path / "tvf.h5"
+    assert main(["run", "--scheme", "tvf", "--distribution", "random", "--n", "10",
+                 "--t-end", "0.003", "--sound-speed", "auto", "--quiet", "-o", str(out)]) == 0
+    assert main(["info", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert '"scheme": "tvf"' in text and "random_10" in text
+    # walls: the 16n + 64 dummy particles of four lattice layers
+    assert "walls 224" in text
+
+
+def test_an_option_of_the_other_scheme_is_an_error(tmp_path) -> None:
+    res = _cli("run", "--scheme", "tvf", "--xsph-eps", "0.2", "-o", str(tmp_path / "x.h5"))
+    assert res.returncode != 0
+    assert "--xsph-eps belongs to --scheme paper" in res.stderr
+    res = _cli("run", "--t-end", "0.1", "--steps", "10", "-o", str(tmp_path / "x.h5"))
+    assert res.returncode != 0 and "not both" in res.stderr
+
+
+def test_out_of_range_run_options_name_the_option_and_value(tmp_path) -> None:
+    for option, value, words in (("--threads", "0", ">= 1, got 0"),
+                                 ("--history-every", "0", ">= 1, got 0"),
+                                 ("--snapshot-every", "-1", ">= 0, got -1"),
+                                 ("--seed", "-1", ">= 0, got -1")):
+        res = _cli("run", option, value, "-o", str(tmp_path / "x.h5"))
+        assert res.returncode == 2
+        assert f"argument {option}: must be an integer {words}" in res.stderr, res.stderr
+
+
+def test_files_that_are_not_run_files_are_named(tmp_path) -> None:
+    notes = tmp_path / "notes.txt"
+    notes.write_text("not a run\n")
+    for target in (notes, tmp_path):
+        res = _cli("info", str(target))
+        assert res.returncode == 2 and str(target) in res.stderr
+        assert "Traceback" not in res.stderr and "HDF5-DIAG" not in res.stderr
+        res = _cli("run", "--n", "10", "--steps", "5", "--initial", str(target), "-o",
+                   str(tmp_path / "r.h5"))
+        assert res.returncode == 2 and str(target) in res.stderr
+        assert "Traceback" not in res.stderr
+    assert not (tmp_path / "r.h5").exists()
+
+
+def test_an_unwritable_output_fails_before_the_first_step(tmp_path) -> None:
+    res = _cli("run", "--n", "10", "--steps", "100000", "-o", str(tmp_path))
+    assert res.returncode == 2 and "is a directory" in res.stderr
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    res = _cli("run", "--n", "10", "--steps", "100000", "-o", str(blocked / "sub" / "r.h5"))
+    assert res.returncode == 2 and "cannot be written" in res.stderr

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -9,18 +10,21 @@ import sys
 from pathlib import Path
 
 import h5py
+import pandas as pd
 import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 
 TINY = {
-    "study": {"distributions": ["regular", "random"], "resolutions": [8, 10], "seeds": [1]},
-    "numerics": {"steps": 60, "snapshot_every": 30},
+    "study": {"schemes": ["paper", "tvf"], "distributions": ["regular", "random"],
+              "resolutions": [8, 10], "seeds": [1]},
+    "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60}},
     "relaxation": {"cases": ["random_10"], "min_steps": 10, "max_steps": 100},
     "reference": {"n_cells": 8, "grid_n": 21, "line_n": 101},
     "postprocessing": {"grid_n": 10, "dpi": 60},
 }
+SCHEMES = ("paper", "tvf")
 
 
 def deep_update(base: dict, changes: dict) -> dict:
@@ -46,17 +50,19 @@ def make_workdir(tmp: Path, changes: dict | None = None) -> Path:
     return tmp
 
 
-def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+def snakemake(workdir: Path, *args: str, check: bool = True,
+              env: dict | None = None) -> subprocess.CompletedProcess:
     res = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=workdir,
-                         capture_output=True, text=True, timeout=1200)
+                         capture_output=True, text=True, timeout=1200,
+                         env={**os.environ, **(env or {})})
     if check and res.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed:\n{res.stdout}\n{res.stderr}")
     return res
 
 
-def planned_jobs(workdir: Path, *targets: str) -> dict[str, int]:
+def planned_jobs(workdir: Path, *targets: str, env: dict | None = None) -> dict[str, int]:
     """Rule -> job count of a dry run (the 'Job stats' table)."""
-    res = snakemake(workdir, "-n", *targets)
+    res = snakemake(workdir, "-n", *targets, env=env)
     text = res.stdout + res.stderr
     if "Nothing to be done" in text:
         return {}
@@ -68,34 +74,44 @@ def planned_jobs(workdir: Path, *targets: str) -> dict[str, int]:
     return counts
 
 
-EXPECTED_POSTPROCESSING = {"fields", "tables", "figures", "report"}
+EXPECTED_POSTPROCESSING = {"fields", "tables", "figures", "headline_figure", "report"}
 
 
 def test_default_study_plan(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path)
     jobs = planned_jobs(wd, "all")
-    assert jobs["simulate"] == 13  # 3 layouts x 4 resolutions + random_60_relaxed
-    assert jobs["initial"] == 12
-    assert jobs["relax"] == 1
+    # per scheme: 3 layouts x 4 resolutions + random_60_relaxed
+    assert jobs["simulate"] == 2 * 13
+    assert jobs["initial"] == 2 * 12
+    assert jobs["relax"] == 2
     assert jobs["reference"] == 1
     assert jobs["all"] == 1
-    for rule in EXPECTED_POSTPROCESSING & set(jobs):
-        assert jobs[rule] == (13 if rule == "fields" else 1), rule
+    expected = {"fields": 26, "figures": 2, "headline_figure": 1, "tables": 1, "report": 1}
+    for rule in EXPECTED_POSTPROCESSING:
+        assert jobs[rule] == expected[rule], rule
 
 
 def test_single_case_target_plans_only_that_case(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path)
-    assert planned_jobs(wd, "results/runs/random_60/run.h5") == {"initial": 1, "simulate": 1}
-    assert planned_jobs(wd, "results/runs/random_60_relaxed/run.h5") == {
-        "initial": 1, "relax": 1, "simulate": 1}
+    for scheme in SCHEMES:
+        assert planned_jobs(wd, f"results/runs/{scheme}/random_60/run.h5") == {
+            "initial": 1, "simulate": 1}
+        assert planned_jobs(wd, f"results/runs/{scheme}/random_60_relaxed/run.h5") == {
+            "initial": 1, "relax": 1, "simulate": 1}
 
 
 @pytest.mark.parametrize(("change", "key"), [
     ({"study": {"distributions": ["regular", "hexagonal"]}}, "study.distributions[1]"),
     ({"study": {"resolutions": [0, 20]}}, "study.resolutions[0]"),
     ({"study": {"jitter": 1.2}}, "study.jitter"),
-    ({"numerics": {"dt": 0.0}}, "numerics.dt"),
-    ({"numerics": {"stepz": 10}}, "numerics"),
+    ({"study": {"schemes": ["paper", "isph"]}}, "study.schemes[1]"),
+    ({"numerics": {"paper": {"dt": 0.0}}}, "numerics.paper.dt"),
+    ({"numerics": {"paper": {"stepz": 10}}}, "numerics.paper"),
+    ({"numerics": {"tvf": {"xsph_eps": 0.3}}}, "numerics.tvf"),  # a paper key under tvf
+    ({"numerics": {"tvf": {"sound_speed": "fast"}}}, "numerics.tvf.sound_speed"),
+    ({"numerics": {"paper": {"steps": 7500.0}}}, "numerics.paper.steps"),
+    ({"numerics": {"paper": {"wall_p1": 3}}}, "numerics.paper.wall_p1"),
+    ({"physics": {"length": float("inf")}}, "physics.length"),
     ({"relaxation": {"cases": ["random_50"]}}, "relaxation.cases[0]"),
 ])
 def test_bad_config_fails_fast_naming_the_key(tmp_path: Path, change: dict, key: str) -> None:
@@ -104,42 +120,89 @@ def test_bad_config_fails_fast_naming_the_key(tmp_path: Path, change: dict, key:
     assert res.returncode != 0
     text = res.stdout + res.stderr
     assert f"config key {key}" in text, text[-2000:]
+    assert "Traceback" not in text
     assert not (wd / "results").exists()
+
+
+def test_config_messages_say_what_to_do(tmp_path: Path) -> None:
+    # YAML reads 2e-5 as a string: the message says how to write it
+    wd = make_workdir(tmp_path)
+    text = re.sub(r"dt: 2\.0e-0?5", "dt: 2e-5", (wd / "config.yaml").read_text())
+    assert "dt: 2e-5" in text
+    (wd / "config.yaml").write_text(text)
+    res = snakemake(wd, "-n", "all", check=False)
+    assert res.returncode != 0 and "write it with a decimal point" in res.stderr + res.stdout
+    assert "2.0e-5" in res.stderr + res.stdout
+    # a key given twice in one block is refused, naming it (YAML would keep the last)
+    (wd / "config.yaml").write_text(text.replace("dt: 2e-5", "dt: 2.0e-5\n    dt: 1.0e-5"))
+    res = snakemake(wd, "-n", "all", check=False)
+    assert res.returncode != 0 and "config key 'dt' is given twice" in res.stderr + res.stdout
+    # a wrong value on the command line is not blamed on config.yaml alone
+    (tmp_path / "b").mkdir()
+    wd2 = make_workdir(tmp_path / "b")
+    res = snakemake(wd2, "-n", "all", "--config", "study={'jitter': 2}", check=False)
+    assert res.returncode != 0 and "--config" in res.stderr + res.stdout
 
 
 def test_tiny_study_end_to_end(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path, TINY)
     snakemake(wd, "-j2", "all")
     cases = ["regular_8", "regular_10", "random_8", "random_10", "random_10_relaxed"]
-    for case in cases:
-        with h5py.File(wd / f"results/runs/{case}/run.h5") as f:
-            assert f.attrs["status"] == "complete"
-            assert f.attrs["steps_done"] == 60
-            assert f.attrs["case_id"] == case
-    with h5py.File(wd / "results/runs/random_10_relaxed/relax.h5") as f:
-        assert f.attrs["stage"] == "relaxation"
-    with h5py.File(wd / "results/runs/random_10_relaxed/run.h5") as f, \
-            h5py.File(wd / "results/runs/random_10_relaxed/relax.h5") as g:
-        # the sheared run starts from the relaxed positions, at rest
-        assert (f["initial/x"][()] == g["final/x"][()]).all()
-        assert (f["initial/v"][()] == 0).all()
+    for scheme in SCHEMES:
+        for case in cases:
+            with h5py.File(wd / f"results/runs/{scheme}/{case}/run.h5") as f:
+                assert f.attrs["status"] == "complete"
+                assert f.attrs["steps_done"] == 60
+                assert f.attrs["case_id"] == case
+                assert f.attrs["scheme"] == scheme
+        run_dir = wd / f"results/runs/{scheme}/random_10_relaxed"
+        with h5py.File(run_dir / "relax.h5") as g:
+            assert g.attrs["stage"] == "relaxation"
+        with h5py.File(run_dir / "run.h5") as f, h5py.File(run_dir / "relax.h5") as g:
+            # the sheared run starts from the relaxed positions, at rest
+            assert (f["initial/x"][()] == g["final/x"][()]).all()
+            assert (f["initial/v"][()] == 0).all()
+        assert (wd / f"logs/simulate/{scheme}/random_10.log").read_text().count("steps (") >= 5
+        assert (wd / f"benchmarks/simulate/{scheme}/random_10.tsv").exists()
     for name in ("stokes.h5", "centreline_u.csv", "centreline_v.csv", "summary.json"):
         assert (wd / "results/reference" / name).stat().st_size > 0
-    assert (wd / "logs/simulate/random_10.log").read_text().count("steps (") >= 5
-    assert (wd / "benchmarks/simulate/random_10.tsv").exists()
+    # the tables carry both schemes, and the claims are decided per scheme
+    metrics = pd.read_csv(wd / "results/tables/metrics.csv")
+    assert sorted(set(metrics["scheme"])) == ["paper", "tvf"] and len(metrics) == 10
+    assert set(metrics["case_id"]) == set(cases)
+    claims = pd.read_csv(wd / "results/tables/claims.csv")
+    assert list(claims.columns[:2]) == ["scheme", "claim_id"]
+    assert sorted(claims.groupby("scheme")["claim_id"].apply(list).iloc[0]) == [1, 2, 3, 4, 5, 6]
+    assert set(claims["verdict"]) <= {"reproduced", "not reproduced", "partly reproduced",
+                                      "undecided", "inconclusive", "not evaluable"}
+    html = (wd / "results/report/summary.html").read_text()
+    assert "tvf" in html and "paper" in html
     # a complete study has nothing left to do
     assert planned_jobs(wd, "all") == {}
 
-    # a solver parameter reruns the runs and what depends on them, not the reference
-    deep_update_config(wd, {"numerics": {"xsph_eps": 0.25}})
+    # a paper parameter reruns the paper runs and what depends on them, not tvf, not the
+    # reference, not the layouts
+    deep_update_config(wd, {"numerics": {"paper": {"xsph_eps": 0.25}}})
     jobs = planned_jobs(wd, "all")
-    assert jobs.get("simulate") == 5 and jobs.get("relax") == 1
+    assert jobs.get("simulate") == 5 and jobs.get("relax") == 1 and jobs.get("fields") == 5
     assert "reference" not in jobs and "initial" not in jobs
     # the jitter only concerns pseudo-random layouts: none in this study, so nothing reruns
-    deep_update_config(wd, {"numerics": {"xsph_eps": 0.3}, "study": {"jitter": 0.2}})
+    deep_update_config(wd, {"numerics": {"paper": {"xsph_eps": 0.3}}, "study": {"jitter": 0.2}})
     assert planned_jobs(wd, "all") == {}
+    # two keys of a block swapped (no value changed): nothing reruns
+    config = yaml.safe_load((wd / "config.yaml").read_text())
+    config["relaxation"] = dict(reversed(list(config["relaxation"].items())))
+    (wd / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    assert planned_jobs(wd, "all") == {}
+    # an identical copy of the config given with --configfile reruns nothing
+    (wd / "copy.yaml").write_text((wd / "config.yaml").read_text())
+    assert planned_jobs(wd, "all", "--configfile", "copy.yaml") == {}
+    # a figure setting reruns the figures and the report only
+    deep_update_config(wd, {"study": {"jitter": 0.3}, "postprocessing": {"dpi": 61}})
+    assert planned_jobs(wd, "all") == {"figures": 2, "headline_figure": 1, "report": 1,
+                                       "all": 1}
     # a reference setting reruns the reference and the postprocessing only
-    deep_update_config(wd, {"study": {"jitter": 0.3}, "reference": {"n_cells": 10}})
+    deep_update_config(wd, {"postprocessing": {"dpi": 60}, "reference": {"n_cells": 10}})
     jobs = planned_jobs(wd, "all")
     assert jobs.get("reference") == 1 and "simulate" not in jobs
 
@@ -152,7 +215,7 @@ def deep_update_config(wd: Path, changes: dict) -> None:
 
 def test_one_case_through_a_cluster_executor(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path, TINY)
-    target = "results/runs/regular_8/run.h5"
+    target = "results/runs/tvf/regular_8/run.h5"
     snakemake(wd, "--profile", "profiles/local-cluster", target)
     with h5py.File(wd / target) as f:
         assert f.attrs["status"] == "complete"
@@ -161,32 +224,100 @@ def test_one_case_through_a_cluster_executor(tmp_path: Path) -> None:
 
 
 def test_several_seeds_run_each_random_case_once_per_seed(tmp_path: Path) -> None:
-    wd = make_workdir(tmp_path, {"study": {"seeds": [1, 2]}})
+    wd = make_workdir(tmp_path, {"study": {"seeds": [1, 2], "schemes": ["paper"]}})
     jobs = planned_jobs(wd, "all")
     # regular once (no randomness), pseudorandom and random twice each, two relaxed twins
     assert jobs["simulate"] == 4 + 2 * 4 + 2 * 4 + 2
     assert jobs["relax"] == 2
-    assert planned_jobs(wd, "results/runs/random_60_s2_relaxed/run.h5") == {
+    assert planned_jobs(wd, "results/runs/paper/random_60_s2_relaxed/run.h5") == {
         "initial": 1, "relax": 1, "simulate": 1}
 
 
+def _tiny(changes: dict) -> dict:
+    return deep_update(yaml.safe_load(yaml.safe_dump(TINY)), changes)
+
+
 def test_diverged_run_fails_its_job_and_keeps_the_last_state_aside(tmp_path: Path) -> None:
-    wd = make_workdir(tmp_path, deep_update(yaml.safe_load(yaml.safe_dump(TINY)),
-                                            {"numerics": {"dt": 5e-2}}))
-    res = snakemake(wd, "-j1", "results/runs/random_8/run.h5", check=False)
+    wd = make_workdir(tmp_path, _tiny({"numerics": {"paper": {"dt": 5e-2}}}))
+    res = snakemake(wd, "-j1", "results/runs/paper/random_8/run.h5", check=False)
     assert res.returncode != 0
     text = res.stdout + res.stderr
-    assert "simulate random_8 failed" in text and "diverged at step" in text
-    run_dir = wd / "results/runs/random_8"
+    run_dir = wd / "results/runs/paper/random_8"
+    assert "simulate paper/random_8 failed" in text and "diverged at step" in text
+    assert f"{run_dir.relative_to(wd)}/run.diverged.h5" in text  # names the file it kept
     assert not (run_dir / "run.h5").exists()  # nothing downstream mistakes it for a result
     with h5py.File(run_dir / "run.diverged.h5") as f:
         assert f.attrs["status"] == "diverged"
+    # a later good attempt removes what the failed one left
+    deep_update_config(wd, {"numerics": {"paper": {"dt": 2e-5}}})
+    snakemake(wd, "-j1", "results/runs/paper/random_8/run.h5")
+    assert sorted(p.name for p in run_dir.iterdir()) == ["initial.h5", "run.h5",
+                                                          "run.walls.xdmf", "run.xdmf"]
 
 
 def test_diverged_run_can_be_recorded_instead(tmp_path: Path) -> None:
-    wd = make_workdir(tmp_path, deep_update(yaml.safe_load(yaml.safe_dump(TINY)), {
-        "numerics": {"dt": 5e-2}, "study": {"on_divergence": "record"}}))
-    snakemake(wd, "-j1", "results/runs/random_8/run.h5")
-    with h5py.File(wd / "results/runs/random_8/run.h5") as f:
+    wd = make_workdir(tmp_path, _tiny({"numerics": {"paper": {"dt": 5e-2}},
+                                       "study": {"on_divergence": "record"}}))
+    snakemake(wd, "-j1", "results/runs/paper/random_8/run.h5")
+    with h5py.File(wd / "results/runs/paper/random_8/run.h5") as f:
         assert f.attrs["status"] == "diverged"  # a whole file whose status says what happened
-    assert "recorded" in (wd / "logs/simulate/random_8.log").read_text()
+    assert "recorded" in (wd / "logs/simulate/paper/random_8.log").read_text()
+
+
+@pytest.mark.parametrize("policy", ["fail", "record"])
+def test_a_diverged_relaxation_follows_the_policy(tmp_path: Path, policy: str) -> None:
+    # the lid is still while relaxing: only an absurd dt makes the wall force blow it up
+    wd = make_workdir(tmp_path, _tiny({"numerics": {"paper": {"dt": 5e-2}},
+                                       "study": {"on_divergence": policy,
+                                                 "resolutions": [10], "schemes": ["paper"]}}))
+    target = "results/runs/paper/random_10_relaxed/run.h5"
+    res = snakemake(wd, "-j2", target, check=policy == "record")
+    run_dir = wd / "results/runs/paper/random_10_relaxed"
+    if policy == "fail":
+        assert res.returncode != 0 and "relax paper/random_10_relaxed failed" in res.stderr
+        assert not (run_dir / "relax.h5").exists()
+        with h5py.File(run_dir / "relax.diverged.h5") as f:
+            assert f.attrs["status"] == "diverged"
+    else:
+        # the study goes on: the relaxed case is a recorded outcome, marked diverged
+        with h5py.File(run_dir / "relax.h5") as f:
+            assert f.attrs["status"] == "diverged"
+        with h5py.File(run_dir / "run.h5") as f:
+            assert f.attrs["status"] == "diverged" and f.attrs["steps_done"] == 0
+            assert "relaxation" in f.attrs["message"]
+
+
+def test_a_damaged_run_file_fails_clearly_and_is_rerun(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, _tiny({"study": {"schemes": ["paper"]}}))
+    snakemake(wd, "-j2", "all")
+    run = wd / "results/runs/paper/random_10/run.h5"
+    size = run.stat().st_size
+    with open(run, "r+b") as f:
+        f.truncate(size // 2)
+    res = snakemake(wd, "-j2", "all", check=False)
+    text = res.stdout + res.stderr
+    assert res.returncode != 0
+    assert f"{run.relative_to(wd)}" in text and "damaged" in text
+    assert "Traceback" not in (wd / "logs/fields/paper/random_10.log").read_text()
+    # never a DAG that looks complete: the case itself is planned again
+    jobs = planned_jobs(wd, "all")
+    assert jobs.get("simulate") == 1 and jobs.get("fields") == 1
+    snakemake(wd, "-j2", "all")
+    assert planned_jobs(wd, "all") == {}
+
+
+def test_editing_analysis_code_reruns_the_analysis_not_the_runs(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, _tiny({"study": {"schemes": ["paper"], "resolutions": [8]},
+                                       "relaxation": {"cases": []}}))
+    shutil.copytree(ROOT / "sphcore", wd / "sphcore",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = {"PYTHONPATH": str(wd)}
+    snakemake(wd, "-j2", "all", env=env)
+    with open(wd / "sphcore/post/metrics.py", "a") as f:
+        f.write("\n# an edit\n")
+    jobs = planned_jobs(wd, "all", env=env)
+    assert "simulate" not in jobs and "initial" not in jobs and "reference" not in jobs
+    assert jobs["fields"] == 2 and jobs["tables"] == 1 and jobs["report"] == 1
+    with open(wd / "sphcore/schemes/paper_equations.py", "a") as f:
+        f.write("\n# an edit\n")
+    assert planned_jobs(wd, "all", env=env)["simulate"] == 2

@@ -1,6 +1,7 @@
 # Software of every rule for `snakemake --use-conda` (the default route is the .venv that
 # `make study` creates; this file mirrors its pins in pyproject.toml). The jobs import the
-# sphcore package from this repository (the Snakefile puts it on PYTHONPATH).
+# sphcore package from this repository (workflow/scripts/_repo_path.py appends the checkout to
+# sys.path).
 channels:
   - conda-forge
   - nodefaults

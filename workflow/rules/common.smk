@@ -4,20 +4,36 @@ import json
 import re
 from pathlib import Path
 
-from sphcore.figures import FIGURE_NAMES
-from sphcore.io import SOLVER_MODULES, source_hash
-from sphcore.study import ConfigError, case_spec, case_table, scheme_params, validate_config
+from sphcore.present.names import FIGURE_NAMES
+from sphcore.sources import SOLVER_MODULES, source_hash
+from sphcore.study import (
+    ConfigError,
+    canonical,
+    case_spec,
+    case_table,
+    load_yaml_strict,
+    scheme_params,
+    validate_config,
+)
 
+for _path in workflow.configfiles:  # PyYAML keeps the last of two equal keys: refuse them
+    try:
+        load_yaml_strict(LAUNCH_DIR / _path)
+    except ConfigError as err:
+        raise WorkflowError(str(err)) from None
 try:
     validate_config(config, Path(workflow.basedir) / "workflow/schemas/config.schema.yaml")
 except ConfigError as err:
     raise WorkflowError(str(err)) from None
 
-CASES = case_table(config)
-ALL_CASES = list(CASES.index)
-RELAXED_CASES = [c for c in ALL_CASES if CASES.loc[c, "relaxed"]]
-BASE_CASES = [c for c in ALL_CASES if not CASES.loc[c, "relaxed"]]
-SCHEME = scheme_params(config)
+# which files the configuration came from: provenance for the report, deliberately not a param
+# (an identical copy given with --configfile must not rerun anything)
+config["_config_files"] = [str(LAUNCH_DIR / path) for path in workflow.configfiles]
+CASES = case_table(config)  # indexed by "{scheme}/{case}"
+SCHEMES = list(config["study"]["schemes"])
+ALL_KEYS = list(CASES.index)
+RELAXED_KEYS = [k for k in ALL_KEYS if CASES.loc[k, "relaxed"]]
+CASE_IDS = sorted(set(CASES["case_id"]))
 # Code versions as params: editing the solver (or the reference module) reruns what it made.
 SOLVER_HASH = source_hash(SOLVER_MODULES)
 REFERENCE_HASH = source_hash(("reference",))
@@ -28,57 +44,75 @@ def _alternation(ids):
 
 
 wildcard_constraints:
-    case=_alternation(ALL_CASES),
-    base=_alternation(BASE_CASES),
-    relaxed_case=_alternation(RELAXED_CASES),
+    scheme=_alternation(SCHEMES),
+    case=_alternation(CASE_IDS),
+    base=_alternation(sorted(set(CASES.loc[~CASES["relaxed"], "case_id"]))),
+    relaxed_case=_alternation(sorted(set(CASES.loc[CASES["relaxed"], "case_id"]))),
 
 
-def run_file(case):
-    return f"results/runs/{case}/run.h5"
+def case_dir(key):
+    """results/runs/{scheme}/{case} of a case-table key "{scheme}/{case}"."""
+    return f"results/runs/{key}"
 
 
-def initial_file(case):
-    return f"results/runs/{case}/initial.h5"
+def run_file(key):
+    return f"{case_dir(key)}/run.h5"
 
 
-def relax_file(case):
-    return f"results/runs/{case}/relax.h5"
+def initial_file(key):
+    return f"{case_dir(key)}/initial.h5"
+
+
+def relax_file(key):
+    return f"{case_dir(key)}/relax.h5"
+
+
+def keys_of(scheme):
+    return [k for k in ALL_KEYS if CASES.loc[k, "scheme"] == scheme]
 
 
 def get_start_file(wildcards):
     """A plain case starts from its own layout, a relaxed twin from its relaxation."""
-    if CASES.loc[wildcards.case, "relaxed"]:
-        return relax_file(wildcards.case)
-    return initial_file(wildcards.case)
+    key = f"{wildcards.scheme}/{wildcards.case}"
+    return relax_file(key) if CASES.loc[key, "relaxed"] else initial_file(key)
 
 
-def get_case_params(case):
+def get_parent_initial(wildcards):
+    row = CASES.loc[f"{wildcards.scheme}/{wildcards.relaxed_case}"]
+    return initial_file(f"{row['scheme']}/{row['parent']}")
+
+
+def get_case_params(wildcards, name="case"):
     """Only what decides this case's layout, so that e.g. the jitter reruns only pseudorandom
     cases."""
-    row = CASES.loc[case]
+    row = CASES.loc[f"{wildcards.scheme}/{getattr(wildcards, name)}"]
     spec = case_spec(config, row)
-    out = {"distribution": spec.distribution, "n": spec.n, "with_seed": bool(row["with_seed"])}
+    out = {"case_id": spec.case_id, "distribution": spec.distribution, "n": spec.n,
+           "start": spec.start}
     if spec.distribution != "regular":
         out["seed"] = spec.seed
     if spec.distribution == "pseudorandom":
         out["jitter"] = spec.jitter
         out["boundary"] = spec.boundary
-    return out
+    return canonical(out)
 
 
-def get_scheme_json():
-    return SCHEME.to_json()
+def get_scheme_json(wildcards):
+    """The scheme's parameters as canonical JSON (sorted keys): a params value."""
+    return scheme_params(config, wildcards.scheme).to_json()
 
 
 # The parameters an initial layout depends on: positions, masses, walls, h, e0 (not dt, XSPH, ...)
-LAYOUT_KEYS = ("length", "lid_speed", "rho0", "h_factor", "e0")
+LAYOUT_KEYS = ("length", "lid_speed", "rho0", "h_factor", "e0", "scheme")
 
 
-def get_layout_json():
-    return json.dumps({k: getattr(SCHEME, k) for k in LAYOUT_KEYS}, sort_keys=True)
+def get_layout_json(wildcards):
+    values = scheme_params(config, wildcards.scheme).to_dict()
+    return json.dumps({k: values[k] for k in LAYOUT_KEYS if k in values}, sort_keys=True)
 
 
-FIGURES = list(FIGURE_NAMES)  # results/figures/{name}.png and .pdf
+FIGURES = list(FIGURE_NAMES)  # results/figures/{scheme}/{name}.png and .pdf, per scheme
+HEADLINE_FIGURES = ["fig_schemes", "fig_over_time"]  # results/figures/{name}.png: both schemes
 
 # the software of every rule for --use-conda (by default the active environment runs the jobs)
 ENV = "../envs/sphcore.yaml"
@@ -96,15 +130,29 @@ TABLES = [
     "results/tables/metrics_summary.csv",
     "results/tables/profiles.csv",
     "results/tables/claims.csv",
+    "results/tables/claim_parts.csv",
+    "results/tables/claims_over_time.csv",
+    "results/tables/metrics_over_time.csv",
 ]
+
+
+# particle animations (GIF per run) and their frame strips (PNG per scheme) for the report
+ANIMATIONS = (
+    [f"results/animations/{k}.gif" for k in ALL_KEYS]
+    + [f"results/figures/{scheme}/particles_strip.png" for scheme in SCHEMES]
+    if config["postprocessing"]["animations"] else []
+)
 
 
 def get_final_targets():
     """Everything `all` builds: the report pulls in runs, reference, tables and figures."""
     return (
-        [run_file(c) for c in ALL_CASES]
+        [run_file(k) for k in ALL_KEYS]
         + REFERENCE_FILES
         + TABLES
-        + [f"results/figures/{fig}.{ext}" for fig in FIGURES for ext in ("png", "pdf")]
+        + [f"results/figures/{scheme}/{fig}.{ext}" for scheme in SCHEMES for fig in FIGURES
+           for ext in ("png", "pdf")]
+        + [f"results/figures/{fig}.{ext}" for fig in HEADLINE_FIGURES for ext in ("png", "pdf")]
+        + ANIMATIONS
         + ["results/report/summary.html", "results/report/summary.pdf"]
     )

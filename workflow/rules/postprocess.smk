@@ -1,37 +1,36 @@
 # Postprocessing: per-case fields/profiles/metrics, then the aggregate tables and figures.
-# Uses CASES, ALL_CASES, RELAXED_CASES, run_file() and relax_file() from common.smk.
+# Uses CASES, ALL_KEYS, RELAXED_KEYS, case_dir(), keys_of() and relax_file() from common.smk.
 
-from sphcore.analysis import CLAIM_KEYS, FIELDS_KEYS, FIGURE_KEYS, config_subset
+from sphcore.post.config import CLAIM_KEYS, FIELDS_KEYS, FIGURE_KEYS, config_subset
 # Code versions as params: editing the analysis (or figure) code reruns what it made.
-ANALYSIS_HASH = source_hash(("analysis",))
-FIGURES_HASH = source_hash(("analysis", "figures"))
+ANALYSIS_HASH = source_hash(("post", "solver/kernel_arrays"))
+FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/names", "present/plotting",
+                            "present/figures", "present/figures_paper", "present/figures_extra"))
 POST = config.get("postprocessing", {})
 
 
 localrules:
     tables,
     figures,
+    headline_figure,
 
 
 rule fields:
     input:
-        run=run_file("{case}"),
+        run="results/runs/{scheme}/{case}/run.h5",
         reference="results/reference/stokes.h5",
     output:
-        fields="results/runs/{case}/fields.h5",
-        profiles="results/runs/{case}/profiles.csv",
-        metrics="results/runs/{case}/metrics.json",
+        fields="results/runs/{scheme}/{case}/fields.h5",
+        profiles="results/runs/{scheme}/{case}/profiles.csv",
+        metrics="results/runs/{scheme}/{case}/metrics.json",
+        series="results/runs/{scheme}/{case}/metrics_over_time.csv",
     params:
-        post=config_subset(POST, FIELDS_KEYS),
+        post=canonical(config_subset(POST, FIELDS_KEYS)),
         code=ANALYSIS_HASH,
     log:
-        "logs/fields/{case}.log",
+        "logs/fields/{scheme}/{case}.log",
     benchmark:
-        "benchmarks/fields/{case}.tsv"
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=10,
+        "benchmarks/fields/{scheme}/{case}.tsv"
     conda:
         ENV
     script:
@@ -40,8 +39,10 @@ rule fields:
 
 rule tables:
     input:
-        metrics=expand("results/runs/{case}/metrics.json", case=ALL_CASES),
-        profiles=expand("results/runs/{case}/profiles.csv", case=ALL_CASES),
+        metrics=[f"{case_dir(k)}/metrics.json" for k in ALL_KEYS],
+        profiles=[f"{case_dir(k)}/profiles.csv" for k in ALL_KEYS],
+        series=[f"{case_dir(k)}/metrics_over_time.csv" for k in ALL_KEYS],
+        fields=[f"{case_dir(k)}/fields.h5" for k in ALL_KEYS],
     output:
         metrics=report("results/tables/metrics.csv", caption="../report/table_metrics.rst",
                        category="Tables"),
@@ -51,8 +52,11 @@ rule tables:
                         category="Tables"),
         claims=report("results/tables/claims.csv", caption="../report/table_claims.rst",
                       category="Tables"),
+        claim_parts="results/tables/claim_parts.csv",
+        claims_over_time="results/tables/claims_over_time.csv",
+        metrics_over_time="results/tables/metrics_over_time.csv",
     params:
-        post=config_subset(POST, CLAIM_KEYS),
+        post=canonical(config_subset(POST, CLAIM_KEYS)),
         code=ANALYSIS_HASH,
     log:
         "logs/tables.log",
@@ -64,23 +68,43 @@ rule tables:
 
 rule figures:
     input:
-        fields=expand("results/runs/{case}/fields.h5", case=ALL_CASES),
+        fields=lambda w: [f"{case_dir(k)}/fields.h5" for k in keys_of(w.scheme)],
         metrics="results/tables/metrics.csv",
         profiles="results/tables/profiles.csv",
         reference="results/reference/stokes.h5",
-        relax=[relax_file(case) for case in RELAXED_CASES],
+        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS if k.startswith(f"{w.scheme}/")],
     output:
-        **{f"{fig}_png": report(f"results/figures/{fig}.png", caption=f"../report/{fig}.rst",
-                                category="Figures") for fig in FIGURES},
-        **{f"{fig}_pdf": f"results/figures/{fig}.pdf" for fig in FIGURES},
+        **{f"{fig}_png": report(f"results/figures/{{scheme}}/{fig}.png",
+                                caption=f"../report/{fig}.rst", category="Figures",
+                                subcategory="{scheme}") for fig in FIGURES},
+        **{f"{fig}_pdf": f"results/figures/{{scheme}}/{fig}.pdf" for fig in FIGURES},
     params:
-        post=config_subset(POST, FIGURE_KEYS),
+        post=canonical(config_subset(POST, FIGURE_KEYS)),
         distributions=config["study"]["distributions"],
         resolutions=config["study"]["resolutions"],
         code=FIGURES_HASH,
     log:
-        "logs/figures.log",
+        "logs/figures/{scheme}.log",
     conda:
         ENV
     script:
         "../scripts/figures.py"
+
+
+rule headline_figure:
+    input:
+        metrics="results/tables/metrics.csv",
+        series="results/tables/metrics_over_time.csv",
+    output:
+        **{f"{fig}_png": report(f"results/figures/{fig}.png", caption=f"../report/{fig}.rst",
+                                category="Figures") for fig in HEADLINE_FIGURES},
+        **{f"{fig}_pdf": f"results/figures/{fig}.pdf" for fig in HEADLINE_FIGURES},
+    params:
+        post=canonical(config_subset(POST, FIGURE_KEYS + ("spin_up_s",))),
+        code=FIGURES_HASH,
+    log:
+        "logs/figures/headline.log",
+    conda:
+        ENV
+    script:
+        "../scripts/headline_figure.py"

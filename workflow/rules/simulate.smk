@@ -1,19 +1,16 @@
-# SPH stages: initial layout -> [pre-relaxation] -> sheared run.
+# SPH stages per scheme: initial layout -> [pre-relaxation] -> sheared run.
+# Threads, memory and wall time default in the profile; a rule states only what differs.
 
 
 rule initial:
     output:
-        initial_file("{base}"),
+        "results/runs/{scheme}/{base}/initial.h5",
     params:
-        case=lambda w: get_case_params(w.base),
-        layout=get_layout_json(),
+        case=lambda w: get_case_params(w, "base"),
+        layout=get_layout_json,
         solver=SOLVER_HASH,
     log:
-        "logs/initial/{base}.log",
-    threads: 1
-    resources:
-        mem_mb=500,
-        runtime=5,
+        "logs/initial/{scheme}/{base}.log",
     conda:
         ENV
     script:
@@ -22,18 +19,18 @@ rule initial:
 
 rule relax:
     input:
-        lambda w: initial_file(CASES.loc[w.relaxed_case, "parent"]),
+        get_parent_initial,
     output:
-        relax_file("{relaxed_case}"),
+        "results/runs/{scheme}/{relaxed_case}/relax.h5",
     params:
-        case=lambda w: get_case_params(w.relaxed_case),
-        scheme=get_scheme_json(),
-        relaxation=config["relaxation"],
+        case=lambda w: get_case_params(w, "relaxed_case"),
+        scheme=get_scheme_json,
+        relaxation=canonical(config["relaxation"]),
         solver=SOLVER_HASH,
     log:
-        "logs/relax/{relaxed_case}.log",
+        "logs/relax/{scheme}/{relaxed_case}.log",
     benchmark:
-        "benchmarks/relax/{relaxed_case}.tsv"
+        "benchmarks/relax/{scheme}/{relaxed_case}.tsv"
     threads: config["resources"]["threads_per_run"]
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
@@ -48,17 +45,19 @@ rule simulate:
     input:
         get_start_file,
     output:
-        run_file("{case}"),
+        run="results/runs/{scheme}/{case}/run.h5",
+        xdmf="results/runs/{scheme}/{case}/run.xdmf",  # ParaView: the fluid, every snapshot
+        walls="results/runs/{scheme}/{case}/run.walls.xdmf",  # ParaView: the walls
     params:
-        case=lambda w: get_case_params(w.case),
-        scheme=get_scheme_json(),
-        snapshot_every=config["numerics"]["snapshot_every"],
+        case=get_case_params,
+        scheme=get_scheme_json,
+        snapshots=config["numerics"]["snapshots"],
         history_every=config["numerics"]["history_every"],
         solver=SOLVER_HASH,
     log:
-        "logs/simulate/{case}.log",
+        "logs/simulate/{scheme}/{case}.log",
     benchmark:
-        "benchmarks/simulate/{case}.tsv"
+        "benchmarks/simulate/{scheme}/{case}.tsv"
     threads: config["resources"]["threads_per_run"]
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],

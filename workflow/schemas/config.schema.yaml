@@ -4,7 +4,7 @@ description: >
   Every key of config.yaml. Defaults are the paper's values; SI units unless said otherwise.
 type: object
 additionalProperties: false
-required: [study, physics, numerics]
+required: [study, physics]
 
 definitions:
   positive_number: {type: number, exclusiveMinimum: 0}
@@ -49,6 +49,17 @@ properties:
         type: string
         enum: [reflect, none]
         default: reflect
+      workdir:
+        description: "folder below which this study's results/, logs/ and benchmarks/ go (. = the checkout)"
+        type: string
+        default: "."
+      schemes:
+        description: "SPH schemes the study runs: paper (the paper's solver) and tvf (transport-velocity SPH)"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [paper, tvf]}
+        default: [paper, tvf]
       on_divergence:
         description: >
           a diverged run stops the workflow (fail; its last state kept as run.diverged.h5) or is
@@ -63,26 +74,47 @@ properties:
     properties:
       length: {description: "cavity side L [m]", $ref: "#/definitions/positive_number", default: 1.0e-3}
       lid_speed: {description: "lid velocity U [m/s]", $ref: "#/definitions/positive_number", default: 1.0e-3}
-      rho0: {description: "density [kg/m^3]", $ref: "#/definitions/positive_number", default: 1000.0}
+      rho0: {description: "reference density [kg/m^3]", $ref: "#/definitions/positive_number", default: 1000.0}
       eta: {description: "dynamic viscosity [Pa s]", $ref: "#/definitions/positive_number", default: 1.0e-3}
-      sound_speed: {description: "c in p = c^2 rho [m/s]", $ref: "#/definitions/positive_number", default: 0.01}
   numerics:
     type: object
     additionalProperties: false
+    default: {}
     properties:
-      scheme: {description: SPH scheme, type: string, enum: [paper], default: paper}
-      kernel: {description: smoothing kernel, type: string, enum: [cubic_spline], default: cubic_spline}
-      dt: {description: "time step [s]", $ref: "#/definitions/positive_number", default: 2.0e-5}
-      steps: {description: number of time steps, type: integer, minimum: 1, default: 7500}
-      snapshot_every: {description: "snapshot interval [steps], 0 for none", type: integer, minimum: 0, default: 750}
+      snapshots: {description: "equally spaced snapshots stored per run (the last at the end; 0 for none)", type: integer, minimum: 0, default: 10}
       history_every: {description: "time-history interval [steps]", type: integer, minimum: 1, default: 1}
-      h_factor: {description: smoothing length in units of the spacing, $ref: "#/definitions/positive_number", default: 1.0}
-      xsph_eps: {description: XSPH coefficient (per step), type: number, minimum: 0, exclusiveMaximum: 1, default: 0.3}
-      wall_r0_factor: {description: wall-force cut-off in units of the spacing, $ref: "#/definitions/positive_number", default: 0.5}
-      wall_strength: {description: "D of the wall force [m^2/s^2]", type: number, minimum: 0, default: 1.0e-2}
-      wall_p1: {description: repulsive exponent, type: integer, minimum: 1, default: 12}
-      wall_p2: {description: attractive exponent, type: integer, minimum: 1, default: 4}
-      e0: {description: "initial specific internal energy [J/kg]", type: number, default: 357.1}
+      paper:
+        description: the paper's scheme (docs/formulation.md)
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          sound_speed: {description: "c in p = c^2 rho [m/s]", $ref: "#/definitions/positive_number", default: 0.01}
+          dt: {description: "time step [s]", $ref: "#/definitions/positive_number", default: 2.0e-5}
+          steps: {description: number of time steps, type: integer, minimum: 1, default: 7500}
+          t_end: {description: "end time [s]; when set, steps = ceil(t_end/dt) (null: use steps)", anyOf: [{$ref: "#/definitions/positive_number"}, {type: "null"}], default: null}
+          h_factor: {description: smoothing length in units of the spacing L/n, $ref: "#/definitions/positive_number", default: 1.0}
+          xsph_eps: {description: "XSPH coefficient, added once per step (not times dt)", type: number, minimum: 0, exclusiveMaximum: 1, default: 0.3}
+          wall_r0_factor: {description: Lennard-Jones wall cut-off r0 in units of the spacing, $ref: "#/definitions/positive_number", default: 0.5}
+          wall_strength: {description: "D of the wall force [m^2/s^2]", type: number, minimum: 0, default: 1.0e-2}
+          wall_p1: {description: repulsive exponent of the wall force, type: integer, minimum: 1, default: 12}
+          wall_p2: {description: attractive exponent of the wall force, type: integer, minimum: 1, default: 4}
+          e0: {description: "initial specific internal energy [J/kg] (feeds back into nothing)", type: number, default: 357.1}
+          kernel: {description: smoothing kernel, type: string, enum: [cubic_spline], default: cubic_spline}
+      tvf:
+        description: transport-velocity SPH with generalised walls (TVF.md)
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          sound_speed: {description: "c0 [m/s]; auto = 10 U max(1, sqrt(n/Re))", anyOf: [{$ref: "#/definitions/positive_number"}, {const: auto}], default: auto}
+          background_pressure: {description: "p_b [Pa]; auto = rho0 c0^2", anyOf: [{$ref: "#/definitions/positive_number"}, {const: auto}], default: auto}
+          dt: {description: "time step [s]; auto = min(0.25 h/(c0 + U), 0.125 h^2/nu)", anyOf: [{$ref: "#/definitions/positive_number"}, {const: auto}], default: auto}
+          t_end: {description: "end time [s] (the paper's 7500 x 2e-5 s)", $ref: "#/definitions/positive_number", default: 0.15}
+          steps: {description: "time steps replacing ceil(t_end/dt) (null: from t_end)", anyOf: [{type: integer, minimum: 1}, {type: "null"}], default: null}
+          h_factor: {description: smoothing length in units of the spacing L/n, $ref: "#/definitions/positive_number", default: 1.0}
+          viscous_eps: {description: "regularisation 0.01 h^2 of r^2 in the viscous term, in h^2", $ref: "#/definitions/positive_number", default: 0.01}
+          kernel: {description: smoothing kernel, type: string, enum: [quintic_spline], default: quintic_spline}
   resources:
     type: object
     additionalProperties: false
@@ -134,7 +166,13 @@ properties:
       claim_clear_ratio: {description: "clearly larger error means a ratio above this (claim 3)", type: number, exclusiveMinimum: 0, default: 1.2}
       claim_worse_ratio: {description: "lower quality means an error ratio above this (claim 4)", type: number, exclusiveMinimum: 0, default: 1.05}
       claim_improvement: {description: "relative error reduction that counts as an improvement (claim 5)", type: number, minimum: 0, default: 0.10}
+      spin_up_s: {description: "claims are judged at every stored instant from this time on [s]", type: number, minimum: 0, default: 0.05}
+      claim_average_last: {description: "the main verdicts use the metrics averaged over the last k stored instants", type: integer, minimum: 1, default: 3}
+      steady_tolerance: {description: "a case is steady when its kinetic energy and its error change by less than this fraction over the last third of the run", type: number, exclusiveMinimum: 0, default: 0.05}
+      corner_radius: {description: "lid-corner regions left out of one error measure, in units of L", type: number, exclusiveMinimum: 0, default: 0.1}
       dpi: {description: PNG resolution, type: integer, minimum: 50, default: 200}
+      animations: {description: "make a particle animation of every run (and frame strips for the report)", type: boolean, default: true}
+      animation_colour_by: {description: "particle colour in the animations: bands of initial rows (stripes), the initial row (row) or |v|/U (speed)", type: string, enum: [stripes, row, speed], default: stripes}
   report:
     type: object
     additionalProperties: false

@@ -1,5 +1,5 @@
 """Rule figures: the paper's Figures 1-5 and the extra figures, PNG and PDF
-(results/figures/*; see sphcore.figures)."""
+(results/figures/*; see sphcore.present.figures)."""
 
 from pathlib import Path
 
@@ -10,32 +10,37 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
-from sphcore.analysis import PostConfig, history_curve, read_fields, reference_grid  # noqa: E402
-from sphcore.figures import save_figure, study_figures  # noqa: E402
 from sphcore.io import read_run  # noqa: E402
 from sphcore.logs import step_logging  # noqa: E402
+from sphcore.post.config import PostConfig  # noqa: E402
+from sphcore.post.fields import read_fields  # noqa: E402
+from sphcore.post.interpolation import reference_grid  # noqa: E402
+from sphcore.post.metrics import history_curve  # noqa: E402
+from sphcore.present.figures import save_figure, study_figures  # noqa: E402
 from sphcore.reference import load_reference  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-with step_logging(sm.log[0], "figures") as log:
+with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
     # a diverged run (study.on_divergence: record) shows its last state, not a flow: leave it out
     cases = [c for c in (read_fields(p) for p in sm.input.fields)
              if c.meta.get("status") == "complete"]
     metrics = pd.read_csv(sm.input.metrics)
+    metrics = metrics[metrics["scheme"] == sm.wildcards.scheme]
     done = set(metrics.loc[metrics["status"] == "complete", "case_id"])
     for case in sorted(set(metrics["case_id"]) - done):
         log.warning("%s did not complete: left out of the figures", case)
     metrics = metrics[metrics["case_id"].isin(done)]
     profiles = pd.read_csv(sm.input.profiles)
-    profiles = profiles[profiles["case_id"].isin(done)]
+    profiles = profiles[(profiles["scheme"] == sm.wildcards.scheme)
+                        & profiles["case_id"].isin(done)]
     ref = load_reference(sm.input.reference)
     reference = (*reference_grid(ref.velocity, 100), (ref.vortex_x, ref.vortex_y))
     relax_curves = {}
     for path in sm.input.relax:
         relax = read_run(path, snapshots=False)
         p = relax.params
-        # relax files live at results/runs/{case}/relax.h5
+        # relax files live at results/runs/{scheme}/{case}/relax.h5
         relax_curves[Path(path).parent.name] = history_curve(relax.history, p["length"],
                                                              p["lid_speed"], p["rho0"])
     figs = study_figures(cases, metrics, profiles, sm.params.distributions,

@@ -8,14 +8,13 @@ import json
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
+from sphcore.cavity.case import write_initial
 from sphcore.logs import step_logging
-from sphcore.params import SchemeParams
-from sphcore.run import write_initial
+from sphcore.params import params_from_dict
 from sphcore.study import case_from_params
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-with step_logging(sm.log[0], f"initial {sm.wildcards.base}") as log:
-    case, with_seed = case_from_params(sm.params.case)
-    params = SchemeParams.from_dict(json.loads(sm.params.layout))
-    write_initial(case, params, sm.output[0], with_seed=with_seed)
+with step_logging(sm.log[0], f"initial {sm.wildcards.scheme}/{sm.wildcards.base}") as log:
+    params = params_from_dict(json.loads(sm.params.layout))
+    write_initial(case_from_params(sm.params.case), params, sm.output[0])
     log.info("wrote %s", sm.output[0])

@@ -1,4 +1,4 @@
-"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.report."""
+"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.present.render."""
 
 import logging
 import sys
@@ -7,7 +7,7 @@ from typing import Any
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.report import render_report
+from sphcore.present.render import render_report
 
 
 def _paths(value: Any) -> list[str]:
@@ -27,14 +27,15 @@ def main(smk: Any) -> None:
         context = render_report(
             smk.input.metrics,
             smk.input.claims,
-            {Path(p).stem: p for p in _paths(smk.input.figures)},
+            {f"{Path(p).parent.name}/{Path(p).stem}": p for p in _paths(smk.input.figures)}
+            | {Path(p).stem: p for p in _paths(smk.input.headline)},
             smk.input.reference,
             smk.output.html,
             smk.output.pdf,
-            config=smk.config,
+            config={k: v for k, v in smk.config.items() if not k.startswith("_")},
             metrics_summary=summary[0] if summary else None,
             relax_files=_paths(smk.input.relax),
-            config_files=smk.params.configfiles,
+            config_files=smk.config.get("_config_files", []),
             repo_dir=Path.cwd(),
         )
     except (OSError, ValueError) as exc:

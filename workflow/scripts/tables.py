@@ -1,26 +1,21 @@
-"""Rule tables: every case's metrics and profiles in one table each, the per-seed summary and
-the check of the paper's conclusions (results/tables/*.csv)."""
+"""Rule tables: every case's metrics (a scheme column), the metrics over time, the seed
+summary with intervals, and the paper's claims decided per scheme (results/tables/*.csv;
+docs/postprocessing.md defines every column)."""
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.analysis import (
-    PostConfig,
-    evaluate_claims,
-    metrics_summary,
-    read_metrics,
-    read_profiles,
-    write_csv,
-)
 from sphcore.logs import step_logging
+from sphcore.post.config import PostConfig
+from sphcore.post.study_tables import build_tables
+from sphcore.post.tables import read_profiles, write_csv
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "tables") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
-    metrics = read_metrics(sm.input.metrics)
-    write_csv(metrics, sm.output.metrics)
-    write_csv(metrics_summary(metrics), sm.output.summary)
+    tables = build_tables(sm.input.metrics, sm.input.series, sm.input.fields, config)
+    for name, table in tables.items():
+        write_csv(table, sm.output[name] if name != "metrics_summary" else sm.output.summary)
     write_csv(read_profiles(sm.input.profiles), sm.output.profiles)
-    claims = evaluate_claims(metrics, config)
-    write_csv(claims, sm.output.claims)
-    for row in claims.itertuples():
-        log.info("claim %d: %s -> %s %s", row.claim_id, row.claim, row.verdict, row.note)
+    for row in tables["claims"].itertuples():
+        log.info("%s claim %d: %s -> %s (%s; %s)", row.scheme, row.claim_id, row.claim,
+                 row.verdict, row.holds_at, row.by_measure)

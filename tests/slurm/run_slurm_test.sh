@@ -1,0 +1,352 @@
+#!/usr/bin/env bash
+# The SLURM profile against a real scheduler: a single-node SLURM (Debian's munge, slurmctld,
+# slurmd, slurm-client) on localhost runs two cases of the study through
+# `snakemake --profile profiles/slurm`, a second copy runs the same targets locally, and the
+# run files must agree bit for bit. Installs what it needs (as root), stops every daemon it
+# started and removes its temp dir, also on failure. See tests/slurm/README.md.
+#
+#   bash tests/slurm/run_slurm_test.sh          # ~3-4 min on 2 cores (+ ~15 s apt install)
+#
+# Environment: VENV (default <repo>/.venv), KEEP_TMP=1 keeps the temp dir for inspection,
+# SLURM_TEST_PORT (default 6817; slurmd uses the next port).
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+VENV="${VENV:-$REPO/.venv}"
+PY="$VENV/bin/python"
+SNAKEMAKE="$VENV/bin/snakemake"
+PORT="${SLURM_TEST_PORT:-6817}"
+T0=$SECONDS
+
+log() { printf '[slurm-test %4ds] %s\n' "$((SECONDS - T0))" "$*"; }
+die() { log "ERROR: $*"; exit 1; }
+
+[ "$(id -u)" -eq 0 ] || die "run as root (installs packages, runs slurmd)"
+[ -x "$PY" ] && [ -x "$SNAKEMAKE" ] || die "no $SNAKEMAKE: run 'make test' (or pip install -e '.[test]') first"
+"$PY" -c "import snakemake_executor_plugin_slurm, h5py, yaml" \
+    || die "snakemake-executor-plugin-slurm, h5py or yaml missing from $VENV"
+
+TMP="$(mktemp -d /tmp/slurm-test.XXXXXX)"
+chmod 0755 "$TMP"   # munged checks the permissions of the directories it uses
+PIDS=()          # daemons started here, in start order
+RESULT=1
+STEPD_BEFORE=""  # slurmstepd processes that were there before (none, normally)
+
+cleanup() {
+    local rc=$?
+    set +e
+    # cancel whatever is still queued or running (a failed run), then stop the daemons
+    if [ "${#PIDS[@]}" -gt 1 ] && [ -f "${SLURM_CONF:-}" ]; then
+        timeout 10 scancel --full --quiet --user=root >/dev/null 2>&1
+        for _ in $(seq 30); do   # until no job of ours is left on the node
+            [ -z "$(timeout 5 squeue -h -t running,completing -o %i 2>/dev/null)" ] && break
+            sleep 0.5
+        done
+    fi
+    local pid i
+    for ((i = ${#PIDS[@]} - 1; i >= 0; i--)); do   # reverse order: slurmd, slurmctld, munged
+        pid="${PIDS[$i]}"
+        kill -TERM "$pid" 2>/dev/null
+    done
+    for pid in "${PIDS[@]}"; do
+        for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.2; done
+        kill -KILL "$pid" 2>/dev/null
+        wait "$pid" 2>/dev/null
+    done
+    # a slurmstepd outlives slurmd by design: end those that appeared while we ran
+    for pid in $(pgrep -x slurmstepd 2>/dev/null); do
+        case " $STEPD_BEFORE " in *" $pid "*) ;; *) kill -KILL "$pid" 2>/dev/null ;; esac
+    done
+    if [ "$RESULT" -ne 0 ] && [ -d "$TMP/log" ]; then
+        for f in "$TMP"/log/*.log; do
+            echo "----- tail of $f"; tail -n 30 "$f"
+        done
+    fi
+    if [ "${KEEP_TMP:-0}" = 1 ]; then
+        log "kept $TMP"
+    else
+        rm -rf "$TMP"
+    fi
+    exit "$rc"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+# ---------------------------------------------------------------------------------------------
+# 1. packages: munge, slurmctld, slurmd, slurm-client (sbatch, squeue, sacct, scontrol, sinfo).
+#    No slurmdbd/database: the test uses `squeue` for job states (see README.md).
+# ---------------------------------------------------------------------------------------------
+need_install=0
+for bin in munged slurmctld slurmd sbatch squeue scontrol sinfo; do
+    command -v "$bin" >/dev/null || need_install=1
+done
+if [ "$need_install" = 1 ]; then
+    log "installing munge slurmctld slurmd slurm-client"
+    # keep the packages' postinst from starting the system-wide daemons
+    added_policy=0
+    if [ ! -e /usr/sbin/policy-rc.d ]; then
+        printf '#!/bin/sh\nexit 101\n' > /usr/sbin/policy-rc.d
+        chmod +x /usr/sbin/policy-rc.d
+        added_policy=1
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends munge slurmctld slurmd slurm-client >/dev/null
+    [ "$added_policy" = 1 ] && rm -f /usr/sbin/policy-rc.d
+    log "installed $(dpkg-query -W -f='${Package} ${Version}\n' slurmctld | tr '\n' ' ')"
+else
+    log "SLURM and munge already installed: $(dpkg-query -W -f='${Package} ${Version}' slurmctld 2>/dev/null || echo "slurmctld $(slurmctld -V)")"
+fi
+
+# ---------------------------------------------------------------------------------------------
+# 2. a private munged and a one-node cluster, everything under $TMP
+# ---------------------------------------------------------------------------------------------
+HOST="$(hostname -s)"
+STEPD_BEFORE="$(pgrep -x slurmstepd 2>/dev/null | tr '\n' ' ' || true)"
+mkdir -p "$TMP"/{munge,state,spool,log}
+chmod 0755 "$TMP/munge"   # clients need to reach the socket
+dd if=/dev/urandom of="$TMP/munge/munge.key" bs=1024 count=1 status=none
+chmod 0400 "$TMP/munge/munge.key"
+MUNGE_SOCKET="$TMP/munge/munge.socket"
+munged --foreground --force --key-file="$TMP/munge/munge.key" --socket="$MUNGE_SOCKET" \
+    --pid-file="$TMP/munge/munged.pid" --seed-file="$TMP/munge/munged.seed" \
+    --log-file="$TMP/log/munged.log" >"$TMP/log/munged.out" 2>&1 &
+PIDS+=($!)
+for _ in $(seq 50); do [ -S "$MUNGE_SOCKET" ] && break; sleep 0.1; done
+[ -S "$MUNGE_SOCKET" ] || die "munged did not start"
+munge --socket="$MUNGE_SOCKET" -n | unmunge --socket="$MUNGE_SOCKET" >/dev/null || die "munge round trip failed"
+
+# the node as slurmd sees it (CPUs, sockets, cores, threads), memory minus a margin
+NODE_HW="$(slurmd -C | head -n1 | sed -e 's/^NodeName=[^ ]* //' -e 's/ RealMemory=[0-9]*//')"
+MEM_TOTAL="$(free -m | awk '/^Mem:/ {print $2}')"
+MEM_NODE=$((MEM_TOTAL - MEM_TOTAL / 10 - 256))
+export SLURM_CONF="$TMP/slurm.conf"
+cat > "$SLURM_CONF" <<EOF
+# written by tests/slurm/run_slurm_test.sh
+ClusterName=snaketest
+SlurmctldHost=$HOST(127.0.0.1)
+SlurmctldPort=$PORT
+SlurmdPort=$((PORT + 1))
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$MUNGE_SOCKET
+StateSaveLocation=$TMP/state
+SlurmdSpoolDir=$TMP/spool
+SlurmctldPidFile=$TMP/slurmctld.pid
+SlurmdPidFile=$TMP/slurmd.pid
+SlurmctldLogFile=$TMP/log/slurmctld.log
+SlurmdLogFile=$TMP/log/slurmd.log
+SlurmctldDebug=info
+SlurmdDebug=info
+# no cgroups in a sandbox or a CI container
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+# no slurmdbd: job states come from slurmctld (squeue), kept for MinJobAge after the end
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/none
+MinJobAge=600
+MpiDefault=none
+ReturnToService=2
+SchedulerType=sched/backfill
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core_Memory
+SlurmctldTimeout=30
+SlurmdTimeout=60
+NodeName=$HOST NodeAddr=127.0.0.1 $NODE_HW RealMemory=$MEM_NODE State=UNKNOWN
+PartitionName=debug Nodes=$HOST Default=YES MaxTime=INFINITE State=UP
+EOF
+log "slurm.conf: node $HOST $NODE_HW RealMemory=$MEM_NODE, partition debug, ports $PORT/$((PORT + 1))"
+
+# snakemake-executor-plugin-slurm-jobstep (0.6.x) drops every SLURM_* variable, SLURM_CONF
+# included, before its `srun` inside a job; a real cluster has /etc/slurm/slurm.conf. Rather
+# than write to /etc, the jobs find an srun on PATH that knows the test's config.
+mkdir -p "$TMP/bin"
+printf '#!/bin/sh\nSLURM_CONF=%q exec %q "$@"\n' "$SLURM_CONF" "$(command -v srun)" > "$TMP/bin/srun"
+chmod +x "$TMP/bin/srun"
+export PATH="$TMP/bin:$PATH"
+
+slurmctld -D -f "$SLURM_CONF" >"$TMP/log/slurmctld.out" 2>&1 &
+PIDS+=($!)
+for _ in $(seq 60); do scontrol ping >/dev/null 2>&1 && break; sleep 0.5; done
+scontrol ping | grep -q UP || die "slurmctld did not come up"
+slurmd -D -f "$SLURM_CONF" >"$TMP/log/slurmd.out" 2>&1 &
+PIDS+=($!)
+
+state=""
+for i in $(seq 120); do
+    state="$(sinfo -h -N -n "$HOST" -o '%T' 2>/dev/null | head -n1)"
+    case "$state" in
+        idle) break ;;
+        down*|drain*|unknown*)
+            [ $((i % 10)) = 0 ] && scontrol update nodename="$HOST" state=resume 2>/dev/null || true ;;
+    esac
+    sleep 0.5
+done
+[ "$state" = idle ] || die "node $HOST is '$state', not idle, after 60 s"
+log "SLURM up: $(sinfo -h -o '%P %a %D %T %c CPUs %m MB')"
+
+# ---------------------------------------------------------------------------------------------
+# 3. two copies of the workflow with a tiny study
+# ---------------------------------------------------------------------------------------------
+TARGETS=(results/runs/paper/regular_8/run.h5 results/runs/paper/random_8/run.h5
+         results/runs/paper/regular_8/fields.h5 results/runs/paper/random_8/fields.h5)
+
+make_copy() {   # make_copy DEST: the workflow, its package and a tiny config.yaml
+    local dest="$1"
+    mkdir -p "$dest"
+    cp -a "$REPO/Snakefile" "$REPO/config.yaml" "$REPO/workflow" "$REPO/profiles" "$REPO/sphcore" "$dest/"
+    find "$dest" -name __pycache__ -prune -exec rm -rf {} +
+    "$PY" - "$dest/config.yaml" <<'PYEOF'
+import sys
+import yaml
+
+path = sys.argv[1]
+with open(path) as fh:
+    cfg = yaml.safe_load(fh)
+tiny = {
+    "study": {"schemes": ["paper", "tvf"], "distributions": ["regular", "random"],
+              "resolutions": [8], "seeds": [1]},
+    "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60}},
+    "relaxation": {"cases": []},
+    "reference": {"n_cells": 8, "grid_n": 21, "line_n": 101},
+    "postprocessing": {"grid_n": 10, "dpi": 60},
+}
+
+
+def merge(base, new):
+    for key, value in new.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merge(base[key], value)
+        else:
+            base[key] = value
+
+
+merge(cfg, tiny)
+cfg["numerics"]["paper"]["t_end"] = None  # paper: an end time would win over steps (tvf: steps win)
+with open(path, "w") as fh:
+    yaml.safe_dump(cfg, fh, sort_keys=False)
+PYEOF
+}
+
+# the copies import their own sphcore (PYTHONPATH wins over the editable install); the
+# SLURM jobs inherit it through sbatch --export=ALL
+export PYTHONPATH="$TMP/wf_slurm${PYTHONPATH:+:$PYTHONPATH}"
+
+dry_ok=0
+for attempt in 1 2 3; do
+    rm -rf "$TMP/wf_slurm" "$TMP/wf_local"
+    make_copy "$TMP/wf_slurm"
+    make_copy "$TMP/wf_local"
+    if (cd "$TMP/wf_slurm" && "$SNAKEMAKE" -n -q --cores 1 "${TARGETS[@]}" >"$TMP/log/dryrun.log" 2>&1); then
+        dry_ok=1
+        break
+    fi
+    log "dry run of the copied workflow failed (attempt $attempt):"
+    tail -n 15 "$TMP/log/dryrun.log"
+    [ "$attempt" -lt 3 ] && { log "the repository may be mid-edit: retrying in 120 s"; sleep 120; }
+done
+[ "$dry_ok" = 1 ] || die "the copied workflow does not build a DAG"
+log "workflow copied to $TMP/wf_slurm and $TMP/wf_local"
+
+# ---------------------------------------------------------------------------------------------
+# 4. through SLURM: the profile as a user has it, the two placeholders replaced as a user does
+#    (in the copy), profiles/default/ loaded as Snakemake always does. On the command line only
+#    what this cluster needs: squeue for job states (no slurmdbd here), a short first status
+#    check (speed) and the job logs kept (for the check below).
+# ---------------------------------------------------------------------------------------------
+ACCOUNT=snaketest
+PARTITION=debug
+PROFILE="$TMP/wf_slurm/profiles/slurm/config.yaml"
+grep -q '"your_account"' "$PROFILE" && grep -q '"your_partition"' "$PROFILE" \
+    || die "profiles/slurm/config.yaml has no \"your_account\"/\"your_partition\" placeholders"
+sed -i -e "s/\"your_account\"/\"$ACCOUNT\"/" -e "s/\"your_partition\"/\"$PARTITION\"/" "$PROFILE"
+
+log "snakemake --profile profiles/slurm (4 targets, 7 SLURM jobs)"
+t_slurm=$SECONDS
+(
+    cd "$TMP/wf_slurm"
+    "$SNAKEMAKE" --profile profiles/slurm "${TARGETS[@]}" \
+        --slurm-status-command squeue \
+        --slurm-init-seconds-before-status-checks 5 \
+        --slurm-keep-successful-logs
+) >"$TMP/log/snakemake_slurm.log" 2>&1 || { tail -n 60 "$TMP/log/snakemake_slurm.log"; die "snakemake --profile profiles/slurm failed"; }
+t_slurm=$((SECONDS - t_slurm))
+log "SLURM run finished in ${t_slurm}s"
+
+# ---------------------------------------------------------------------------------------------
+# 5. the same targets locally, then compare
+# ---------------------------------------------------------------------------------------------
+t_local=$SECONDS
+(
+    cd "$TMP/wf_local"
+    PYTHONPATH="$TMP/wf_local" "$SNAKEMAKE" -j2 "${TARGETS[@]}"
+) >"$TMP/log/snakemake_local.log" 2>&1 || { tail -n 60 "$TMP/log/snakemake_local.log"; die "local snakemake run failed"; }
+t_local=$((SECONDS - t_local))
+log "local run finished in ${t_local}s"
+
+passed=0
+failed=0
+check() {   # check NAME COMMAND...: one test case
+    local name="$1"; shift
+    if "$@"; then
+        log "ok   $name"; passed=$((passed + 1))
+    else
+        log "FAIL $name"; failed=$((failed + 1))
+    fi
+}
+
+jobs_through_sbatch() {
+    # 7 jobs accepted by slurmctld, all exited 0, all COMPLETED with the profile's account and
+    # partition, one plugin log each
+    local submitted completed logs table n_ok
+    submitted="$(grep -c '_slurm_rpc_submit_batch_job: JobId=' "$TMP/log/slurmctld.log" || true)"
+    completed="$(grep -cE '_job_complete: JobId=[0-9]+ WEXITSTATUS 0' "$TMP/log/slurmctld.log" || true)"
+    logs="$(find "$TMP/wf_slurm/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | wc -l)"
+    table="$(squeue --states=all -h -o '%i|%T|%a|%P|%M|%N' | sort -n)"
+    n_ok="$(grep -c "|COMPLETED|$ACCOUNT|$PARTITION|" <<<"$table" || true)"
+    log "     slurmctld: $submitted submitted, $completed exited 0; $logs job logs in .snakemake/slurm_logs"
+    log "     squeue (id|state|account|partition|time|node):"
+    sed 's/^/       /' <<<"$table"
+    [ "$submitted" -eq 7 ] && [ "$completed" -eq 7 ] && [ "$logs" -eq 7 ] && [ "$n_ok" -eq 7 ]
+}
+
+compare_runs() {
+    "$PY" - "$TMP/wf_slurm" "$TMP/wf_local" <<'PYEOF'
+import sys
+
+import h5py
+import numpy as np
+
+slurm, local = sys.argv[1], sys.argv[2]
+ok = True
+for case in ("regular_8", "random_8"):
+    path = f"results/runs/paper/{case}/run.h5"
+    with h5py.File(f"{slurm}/{path}") as a, h5py.File(f"{local}/{path}") as b:
+        for name in ("final/x", "final/v"):
+            x, y = a[name][()], b[name][()]
+            same = x.shape == y.shape and x.dtype == y.dtype and x.tobytes() == y.tobytes()
+            print(f"     {case} {name}: shape {x.shape}, bit-identical: {same}"
+                  + ("" if same else f", max |diff| {np.max(np.abs(x - y)):.3e}"))
+            ok = ok and same
+sys.exit(0 if ok else 1)
+PYEOF
+}
+
+fields_present() {
+    local f
+    for f in "${TARGETS[@]}"; do
+        [ -s "$TMP/wf_slurm/$f" ] && [ -s "$TMP/wf_local/$f" ] || { log "     missing $f"; return 1; }
+    done
+}
+
+check "all 7 jobs went through sbatch and exited 0" jobs_through_sbatch
+check "runs and fields exist in both copies" fields_present
+check "final/x and final/v of SLURM and local runs are bit-identical" compare_runs
+
+log "total ${SECONDS}s (SLURM run ${t_slurm}s, local run ${t_local}s)"
+echo "slurm: $passed passed, $failed failed"
+[ "$failed" -eq 0 ] && RESULT=0
+exit "$RESULT"

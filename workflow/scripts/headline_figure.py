@@ -1,0 +1,24 @@
+"""Rule headline_figure: the figures that show both schemes side by side: error and noise
+against n (fig_schemes) and over time (fig_over_time), PNG and PDF
+(sphcore.present.figures_extra)."""
+
+import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pandas as pd  # noqa: E402
+
+from sphcore.logs import step_logging  # noqa: E402
+from sphcore.present.figures import save_figure  # noqa: E402
+from sphcore.present.figures_extra import fig_over_time, fig_schemes  # noqa: E402
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+with step_logging(sm.log[0], "headline figures"):
+    post = dict(sm.params.post)
+    dpi = post.get("dpi", 200)
+    figures = {"fig_schemes": fig_schemes(pd.read_csv(sm.input.metrics)),
+               "fig_over_time": fig_over_time(pd.read_csv(sm.input.series),
+                                              spin_up_s=post.get("spin_up_s", 0.05))}
+    for name, fig in figures.items():
+        save_figure(fig, [sm.output[f"{name}_png"], sm.output[f"{name}_pdf"]], dpi=dpi)
