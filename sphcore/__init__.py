@@ -22,3 +22,10 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
         _cache_root / "sphcore" / f"numba-{_source_hash(_JIT_MODULES)}")
     if "numba" in _sys.modules:  # imported first: its config has already read the environment
         _sys.modules["numba"].config.CACHE_DIR = _os.environ["NUMBA_CACHE_DIR"]
+
+# Numba's OpenMP layer (GNU libgomp here) keeps idle threads spinning at each parallel region's
+# barrier: with a few short regions per step, one core taken by another job made --threads 2
+# ten times slower than --threads 1 (benchmarks/loaded_threads.py). Passive waiting costs
+# nothing measurable on an idle machine; libgomp reads it when Numba starts its threads, and an
+# explicit setting is left alone.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
