@@ -16,3 +16,15 @@ def cubic_w(r: np.ndarray, h: float) -> np.ndarray:
     t = np.maximum(2.0 - q, 0.0)
     return np.where(q <= 1.0, sigma * (2.0 / 3.0 - q * q + 0.5 * q * q * q),
                     sigma * t * t * t / 6.0)
+
+
+QUINTIC_SUPPORT = 3.0  # in units of h
+
+
+def quintic_w(r: np.ndarray, h: float) -> np.ndarray:
+    """Quintic spline W(r, h) [1/m^2] (support 3h): sigma [(3 - q)^5 - 6 (2 - q)^5 +
+    15 (1 - q)^5], each bracket only while positive; sigma = 7 / (478 pi h^2)."""
+    q = np.asarray(r, dtype=float) / h
+    sigma = 7.0 / (478.0 * np.pi * h * h)
+    t3, t2, t1 = (np.maximum(a - q, 0.0) for a in (3.0, 2.0, 1.0))
+    return sigma * (t3**5 - 6.0 * t2**5 + 15.0 * t1**5)

@@ -1,0 +1,209 @@
+"""Packed starts: a random layout moved by residual descent on the kernel-gradient sum, with the
+scheme's own kernel and walls held fixed, and the quality measures of any initial layout.
+
+Each iteration moves every fluid particle by r_i <- r_i + 1/2 dt^2 a_i with
+a_i = -2 sum_j V_j grad_i W_ij over fluid and wall neighbours (V_j = d^2) and keeps it at least
+d/2 from the walls. dt^2 = 0.0625 h / max_i |a_i| taken literally would make the largest move
+0.03125 h at every iteration, so the move criterion could never be met: dt^2 is set from the
+first iteration's residual and held (lowered only if a later residual exceeds it), so that the
+moves shrink with the residual; the descent stops when the largest move is below
+``tolerance`` h, or at ``max_iterations`` (reported).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
+from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows
+
+KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0)}  # id, support in h
+SKIN = 0.3  # Verlet skin for packing, in units of h
+
+
+@njit(cache=True, parallel=True)
+def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, out):
+    """sum_j V_j grad_i W_ij [1/m] for the fluid particles over the candidate rows (fluid and
+    walls); ``kernel`` 0 = cubic spline (support 2h), 1 = quintic spline (3h)."""
+    inv_h = 1.0 / h
+    radius = (2.0 if kernel == 0 else 3.0) * h
+    sigma = cubic_sigma(h) if kernel == 0 else quintic_sigma(h)
+    for i in prange(n_fluid):
+        sx = 0.0
+        sy = 0.0
+        for c in range(ncand[i]):
+            j = cand[i, c]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            r = math.sqrt(dx * dx + dy * dy)
+            if kernel == 0:
+                _, f = cubic_pair(r, radius, inv_h, sigma)
+            else:
+                _, f = quintic_pair(r, radius, inv_h, sigma)
+            sx += volume * f * dx
+            sy += volume * f * dy
+        out[i, 0] = sx
+        out[i, 1] = sy
+
+
+@njit(cache=True)
+def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, rows, grad):
+    """The descent loop in place; returns (iterations, last largest move [m], rows)."""
+    support = (2.0 if kernel == 0 else 3.0) * h
+    dt2 = 0.0
+    move = math.inf
+    it = 0
+    while it < max_iterations:
+        rows = refresh_verlet_rows(x, n_fluid, support, SKIN * h, rows)
+        gradient_sum(x, n_fluid, h, kernel, volume, rows.cand, rows.ncand, grad)
+        amax = 0.0
+        for i in range(n_fluid):
+            amax = max(amax, 2.0 * math.hypot(grad[i, 0], grad[i, 1]))
+        if amax == 0.0:
+            return it, 0.0, rows
+        step = 0.0625 * h / amax
+        dt2 = step if it == 0 else min(dt2, step)
+        move = 0.0
+        for i in range(n_fluid):
+            for c in range(2):
+                new = x[i, c] - dt2 * grad[i, c]  # 1/2 dt^2 a with a = -2 grad
+                new = min(max(new, lo), hi)
+                move = max(move, abs(new - x[i, c]))
+                x[i, c] = new
+        it += 1
+        if move < tolerance * h:
+            break
+    return it, move, rows
+
+
+@dataclass(frozen=True)
+class PackingResult:
+    """A packed layout [m] and how the descent ended."""
+
+    x: np.ndarray
+    iterations: int
+    last_move_over_h: float
+    converged: bool
+
+
+def pack(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float, kernel: str,
+         length: float, tolerance: float = 1e-4, max_iterations: int = 20000) -> PackingResult:
+    """Pack fluid positions [m] against fixed walls with the named kernel (see the module)."""
+    kid = KERNELS[kernel][0]
+    n_fluid = fluid_x.shape[0]
+    x = np.ascontiguousarray(np.vstack([fluid_x, wall_x]), dtype=np.float64)
+    rows = new_verlet_rows(x.shape[0], 64)
+    grad = np.zeros((n_fluid, 2))
+    lo, hi = 0.5 * spacing, length - 0.5 * spacing
+    it, move, _ = _descend(x, n_fluid, float(h), kid, float(spacing * spacing), lo, hi,
+                           float(tolerance), int(max_iterations), rows, grad)
+    return PackingResult(x[:n_fluid].copy(), int(it), float(move / h),
+                         bool(move < tolerance * h))
+
+
+def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float,
+                   kernel: str, length: float) -> dict[str, object]:
+    """Quality of an initial layout: the kernel-gradient residual |sum_j V_j grad W_ij| h
+    (mean and max, interior particles (> support from every wall) and near-wall apart), the
+    number-density error |V_i sum_j W_ij - 1| (self included; mean and max), the minimum pair
+    distance / d and the nearest-neighbour distances / d (for a histogram)."""
+    from scipy.spatial import cKDTree
+
+    from ..solver.kernel_arrays import cubic_w, quintic_w
+
+    kid, support = KERNELS[kernel]
+    n_fluid = fluid_x.shape[0]
+    x = np.ascontiguousarray(np.vstack([fluid_x, wall_x]), dtype=np.float64)
+    rows = refresh_verlet_rows(x, n_fluid, support * h, SKIN * h, new_verlet_rows(x.shape[0], 64))
+    grad = np.zeros((n_fluid, 2))
+    gradient_sum(x, n_fluid, float(h), kid, float(spacing * spacing), rows.cand, rows.ncand,
+                 grad)
+    residual = np.hypot(grad[:, 0], grad[:, 1]) * h
+    tree = cKDTree(x)
+    pairs = tree.query_ball_point(fluid_x, support * h)
+    w_of = cubic_w if kid == 0 else quintic_w
+    density = np.array([spacing * spacing * w_of(np.hypot(*(x[js] - xi).T), h).sum()
+                        for xi, js in zip(fluid_x, pairs, strict=True)])
+    wall_gap = np.minimum.reduce([fluid_x[:, 0], fluid_x[:, 1], length - fluid_x[:, 0],
+                                  length - fluid_x[:, 1]])
+    interior = wall_gap > support * h
+    dist, _ = cKDTree(fluid_x).query(fluid_x, k=2)
+    nearest = dist[:, 1] / spacing
+    err = np.abs(density - 1.0)
+
+    def stats(values: np.ndarray) -> tuple[float, float]:
+        return (float(values.mean()), float(values.max())) if values.size else (math.nan,
+                                                                                math.nan)
+
+    out: dict[str, object] = {}
+    for name, sel in (("interior", interior), ("near_wall", ~interior)):
+        out[f"residual_mean_{name}"], out[f"residual_max_{name}"] = stats(residual[sel])
+    out["number_density_error_mean"], out["number_density_error_max"] = stats(err)
+    out["min_pair_distance_over_spacing"] = float(nearest.min())
+    out["nearest_neighbour_over_spacing"] = nearest
+    return out
+
+
+def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
+              max_iterations: int = 20000):
+    """Pack the layout of ``initial_file`` (a case's initial state) with the scheme's kernel and
+    walls and write it as a zero-step run file (stage "packing") whose final positions start
+    the ``_packed`` run; attributes say how the descent ended."""
+    import logging
+
+    from ..io import prepare_output, write_run
+    from ..records import STATUS_COMPLETE
+    from ..schemes import get_scheme
+    from ..solver.loop import RunResult
+    from .case import read_start, result_to_run_data
+
+    log = logging.getLogger("sphcore")
+    out = prepare_output(out)
+    src = read_start(initial_file)
+    d = params.length / case.n
+    h = params.h_factor * d
+    res = pack(src.final["x"], src.walls_x, d, h, params.kernel, params.length, tolerance,
+               max_iterations)
+    if not res.converged:
+        log.warning("%s: packing stopped at the cap of %d iterations (largest move %.3g h)",
+                    case.case_id, max_iterations, res.last_move_over_h)
+    from .case import initial_particles
+
+    particles = initial_particles(case, params, res.x)
+    scheme = get_scheme(params.scheme)
+    result = RunResult(particles, 0, STATUS_COMPLETE,
+                       f"packed in {res.iterations} iterations",
+                       {k: np.empty(0) for k in scheme.HISTORY})
+    data = result_to_run_data(result, particles, case, params, {
+        "stage": "packing", "packing_iterations": res.iterations,
+        "packing_last_move_over_h": res.last_move_over_h, "packing_converged": res.converged,
+        "packing_tolerance": tolerance, "packing_max_iterations": max_iterations,
+        "initial_file": str(initial_file)})
+    data.attrs["steps"] = 0
+    write_run(out, data)
+    log.info("%s: packed in %d iterations (largest move %.3g h)", case.case_id,
+             res.iterations, res.last_move_over_h)
+    return data
+
+
+def quality_row(path) -> tuple[dict[str, object], np.ndarray]:
+    """One layout-quality table row (ids and the measures of ``layout_quality``) of a run
+    file's final positions, and its nearest-neighbour distances / d."""
+    from ..io import read_run
+
+    run = read_run(path, snapshots=False)
+    a = run.attrs
+    p = run.params
+    n = int(a["n"])
+    d = p["length"] / n
+    q = layout_quality(run.final["x"], run.walls_x, d, p["h_factor"] * d, p["kernel"],
+                       p["length"])
+    nearest = q.pop("nearest_neighbour_over_spacing")
+    ids = {"scheme": a["scheme"], "case_id": a["case_id"], "distribution": a["distribution"],
+           "n": n, "seed": a["seed"], "start": a.get("start", "layout"),
+           "stage": a.get("stage", "initial")}
+    return {**ids, **q}, np.asarray(nearest)
