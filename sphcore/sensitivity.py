@@ -1,0 +1,61 @@
+"""The sensitivity studies: the variants of each scheme's parameters (config block
+``sensitivity``) and the table that compares their runs with the main study's."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pandas as pd
+
+from .params import SchemeParams, TVFParams
+
+# variant name -> (scheme, what it changes); the factors come from the config
+VARIANTS = {
+    "dt_half": ("paper", "dt / 2, XSPH unchanged, same physical time"),
+    "dt_half_xsph_half": ("paper", "dt / 2 and eps_X / 2 (XSPH smoothing per unit time as the "
+                                   "paper's), same physical time"),
+    "c0_half": ("tvf", "sound speed 0.5 x auto"),
+    "c0_double": ("tvf", "sound speed 2 x auto"),
+}
+
+
+def variant_params(base: SchemeParams | TVFParams, variant: str, n: int
+                   ) -> SchemeParams | TVFParams:
+    """The parameters of a variant at resolution n (the main study's ``base`` changed)."""
+    scheme = VARIANTS[variant][0]
+    if base.scheme != scheme:
+        raise ValueError(f"variant {variant!r} belongs to the {scheme} scheme, not "
+                         f"{base.scheme}")
+    if variant == "dt_half":
+        return base.replace(dt=base.dt / 2, steps=2 * base.run_steps, t_end=None)
+    if variant == "dt_half_xsph_half":
+        return base.replace(dt=base.dt / 2, steps=2 * base.run_steps, t_end=None,
+                            xsph_eps=base.xsph_eps / 2)
+    factor = 0.5 if variant == "c0_half" else 2.0
+    return base.replace(sound_speed=factor * base.c0(n))
+
+
+def sensitivity_table(main: pd.DataFrame, variants: pd.DataFrame) -> pd.DataFrame:
+    """Per scheme, variant (``baseline`` = the main study), distribution: the field error and
+    noise at 60² and 80² and their ratio 80²/60² ("80² is worse" when above 1)."""
+    rows = []
+    frames = [main.assign(variant="baseline"), variants]
+    table = pd.concat(frames, ignore_index=True)
+    table = table[(table["start"] == "layout") & table["n"].isin([60, 80])]
+    for (scheme, variant, dist), g in table.groupby(["scheme", "variant", "distribution"],
+                                                    sort=False):
+        if variant != "baseline" and VARIANTS.get(variant, (scheme,))[0] != scheme:
+            continue
+        row: dict[str, Any] = {"scheme": scheme, "variant": variant, "distribution": dist,
+                               "change": "as the main study" if variant == "baseline"
+                               else VARIANTS[variant][1]}
+        for metric in ("rms_abs_error_over_U", "profile_noise_over_U"):
+            v = {int(n): float(s[metric].mean()) for n, s in g.groupby("n")}
+            row[f"{metric}_60"] = v.get(60, math.nan)
+            row[f"{metric}_80"] = v.get(80, math.nan)
+            row[f"{metric}_ratio_80_60"] = v.get(80, math.nan) / v.get(60, math.nan) \
+                if v.get(60) else math.nan
+        row["statuses"] = ", ".join(sorted(set(g["status"])))
+        rows.append(row)
+    return pd.DataFrame(rows)

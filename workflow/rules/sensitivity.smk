@@ -1,0 +1,90 @@
+# Sensitivity studies, a separate target (`snakemake -j2 sensitivity`, not part of `all`):
+# does "80^2 is worse than 60^2" survive a smaller dt (paper), does the tvf answer depend on c0?
+# Runs start from the main study's initial layouts and write below results/sensitivity/.
+
+SENS = config["sensitivity"]
+SENS_KEYS = [f"{v}/{scheme}/{d}_{n}" for v, (scheme, _) in SENSITIVITY_VARIANTS.items()
+             if v in SENS["variants"] and scheme in SCHEMES
+             for d in SENS["distributions"] for n in SENS["resolutions"]]
+
+
+wildcard_constraints:
+    variant="|".join(SENSITIVITY_VARIANTS),
+
+
+def get_variant_json(wildcards):
+    base = scheme_params(config, wildcards.scheme)
+    n = int(CASES.loc[f"{wildcards.scheme}/{wildcards.case}", "n"])
+    return variant_params(base, wildcards.variant, n).to_json()
+
+
+rule simulate_variant:
+    input:
+        "results/runs/{scheme}/{case}/initial.h5",
+    output:
+        run="results/sensitivity/{variant}/{scheme}/{case}/run.h5",
+        xdmf="results/sensitivity/{variant}/{scheme}/{case}/run.xdmf",
+        walls="results/sensitivity/{variant}/{scheme}/{case}/run.walls.xdmf",
+    params:
+        case=get_case_params,
+        scheme=get_variant_json,
+        snapshots=config["numerics"]["snapshots"],
+        history_every=config["numerics"]["history_every"],
+        solver=SOLVER_HASH,
+    log:
+        "logs/sensitivity/{variant}/{scheme}/{case}.log",
+    threads: config["resources"]["threads_per_run"]
+    resources:
+        mem_mb=config["resources"]["mem_mb_per_run"],
+        runtime=config["resources"]["runtime_min_per_run"],
+    conda:
+        ENV
+    script:
+        "../scripts/simulate.py"
+
+
+rule fields_variant:
+    input:
+        run="results/sensitivity/{variant}/{scheme}/{case}/run.h5",
+        reference="results/reference/stokes.h5",
+    output:
+        fields="results/sensitivity/{variant}/{scheme}/{case}/fields.h5",
+        profiles="results/sensitivity/{variant}/{scheme}/{case}/profiles.csv",
+        metrics="results/sensitivity/{variant}/{scheme}/{case}/metrics.json",
+        series="results/sensitivity/{variant}/{scheme}/{case}/metrics_over_time.csv",
+    params:
+        post=canonical(config_subset(POST, FIELDS_KEYS)),
+        code=ANALYSIS_HASH,
+    log:
+        "logs/sensitivity/fields/{variant}/{scheme}/{case}.log",
+    conda:
+        ENV
+    script:
+        "../scripts/fields.py"
+
+
+rule sensitivity_table:
+    input:
+        variants=[f"results/sensitivity/{k}/metrics.json" for k in SENS_KEYS],
+        main=[f"{case_dir(k)}/metrics.json" for k in ALL_KEYS
+              if CASES.loc[k, "n"] in SENS["resolutions"] and CASES.loc[k, "start"] == "layout"
+              and CASES.loc[k, "distribution"] in SENS["distributions"]],
+    output:
+        table="results/sensitivity/sensitivity.csv",
+        png="results/sensitivity/fig_sensitivity.png",
+        pdf="results/sensitivity/fig_sensitivity.pdf",
+    params:
+        post=canonical(config_subset(POST, FIGURE_KEYS)),
+        code=source_hash(("sensitivity", "present/figures_extra")),
+    log:
+        "logs/sensitivity/table.log",
+    conda:
+        ENV
+    script:
+        "../scripts/sensitivity.py"
+
+
+rule sensitivity:
+    input:
+        "results/sensitivity/sensitivity.csv",
+        "results/sensitivity/fig_sensitivity.png",
