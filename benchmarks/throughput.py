@@ -1,7 +1,8 @@
-"""Solver throughput: particle-steps per second (fluid + wall particles) by resolution, layout
-and thread count, and how the time per step grows with N.
+"""Solver throughput: particle-steps per second (fluid + wall particles) by scheme, resolution,
+layout and thread count, and how the time per step grows with N.
 
-    python benchmarks/throughput.py [--steps 300] [--repeats 3] [--sizes 20 40 60 80 160]
+    python benchmarks/throughput.py [--schemes paper tvf] [--steps 300] [--repeats 3]
+        [--sizes 20 40 60 80 160]
 
 Each measurement is the best of ``repeats`` runs of ``steps`` steps (the best is the least
 disturbed by other load on a shared machine), after a warm-up run that loads the compiled code.
@@ -22,7 +23,7 @@ import numpy as np
 
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout
-from sphcore.params import CaseSpec, SchemeParams
+from sphcore.params import CaseSpec, SchemeParams, TVFParams
 from sphcore.schemes import get_scheme
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.sources import source_hash
@@ -32,10 +33,14 @@ def simulate(state, params, **kwargs):
     return run_scheme(state, get_scheme(params.scheme), params, **kwargs)
 
 
-def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -> dict:
-    # the paper's dt, or a stable one where it exceeds the viscous limit (160^2 and finer)
+def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
+            repeats: int) -> dict:
     h = 1e-3 / n
-    params = SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
+    if scheme == "paper":
+        # the paper's dt, or a stable one where it exceeds the viscous limit (160^2 and finer)
+        params = SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
+    else:
+        params = TVFParams(steps=steps)  # auto c0 and dt
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
     # spin the flow up first: the steady state, not the first steps, is what a study pays for
     warm = simulate(start, params, steps=min(1000, 10 * steps), threads=threads, progress=False)
@@ -46,8 +51,8 @@ def measure(n: int, distribution: str, threads: int, steps: int, repeats: int) -
         simulate(state, params, steps=steps, threads=threads, progress=False)
         best = min(best, time.perf_counter() - t0)
     total = state.n_total
-    return {"n": n, "distribution": distribution, "threads": threads, "particles": total,
-            "dt": params.dt, "seconds_per_step": best / steps,
+    return {"scheme": scheme, "n": n, "distribution": distribution, "threads": threads,
+            "particles": total, "seconds_per_step": best / steps,
             "particle_steps_per_second": total * steps / best}
 
 
@@ -58,25 +63,27 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 40, 60, 80, 160])
     ap.add_argument("--distributions", nargs="+", default=["regular", "random"])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--schemes", nargs="+", default=["paper", "tvf"])
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("throughput.json"))
     args = ap.parse_args()
     rows = []
-    print(f"{'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} {'Mpart-steps/s':>14}")
-    for threads in args.threads:
-        for dist in args.distributions:
-            for n in args.sizes:
-                r = measure(n, dist, threads, args.steps, args.repeats)
-                rows.append(r)
-                print(f"{n:4d} {dist:>8} {threads:3d} {r['particles']:6d} "
-                      f"{1e6 * r['seconds_per_step']:9.1f} "
-                      f"{r['particle_steps_per_second'] / 1e6:14.2f}", flush=True)
-    for threads in args.threads:
-        for dist in args.distributions:
-            sel = [r for r in rows if r["threads"] == threads and r["distribution"] == dist]
-            if len(sel) >= 2:
-                slope = np.polyfit(np.log([r["particles"] for r in sel]),
-                                   np.log([r["seconds_per_step"] for r in sel]), 1)[0]
-                print(f"time per step ~ N^{slope:.2f} ({dist}, {threads} thread(s))")
+    print(f"{'scheme':>6} {'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} "
+          f"{'Mpart-steps/s':>14}")
+    combos = [(s, t, d) for s in args.schemes for t in args.threads for d in args.distributions]
+    for scheme, threads, dist in combos:
+        for n in args.sizes:
+            r = measure(scheme, n, dist, threads, args.steps, args.repeats)
+            rows.append(r)
+            print(f"{scheme:>6} {n:4d} {dist:>8} {threads:3d} {r['particles']:6d} "
+                  f"{1e6 * r['seconds_per_step']:9.1f} "
+                  f"{r['particle_steps_per_second'] / 1e6:14.2f}", flush=True)
+    for scheme, threads, dist in combos:
+        sel = [r for r in rows if (r["scheme"], r["threads"], r["distribution"])
+               == (scheme, threads, dist)]
+        if len(sel) >= 2:
+            slope = np.polyfit(np.log([r["particles"] for r in sel]),
+                               np.log([r["seconds_per_step"] for r in sel]), 1)[0]
+            print(f"time per step ~ N^{slope:.2f} ({scheme}, {dist}, {threads} thread(s))")
     meta = {"machine": platform.processor() or platform.machine(),
             "cpus": numba.config.NUMBA_NUM_THREADS, "source_hash": source_hash(), "rows": rows}
     args.out.write_text(json.dumps(meta, indent=1))
