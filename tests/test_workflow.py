@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = {
     "study": {"schemes": ["paper", "tvf"], "distributions": ["regular", "random"],
               "resolutions": [8, 10], "seeds": [1]},
+    "packing": {"cases": [], "max_iterations": 200},
     "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60}},
     "relaxation": {"cases": ["random_10"], "min_steps": 10, "max_steps": 100},
     "reference": {"n_cells": 8, "grid_n": 21, "line_n": 101},
@@ -74,21 +75,18 @@ def planned_jobs(workdir: Path, *targets: str, env: dict | None = None) -> dict[
     return counts
 
 
-EXPECTED_POSTPROCESSING = {"fields", "tables", "figures", "headline_figure", "report"}
-
-
 def test_default_study_plan(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path)
     jobs = planned_jobs(wd, "all")
-    # per scheme: 3 layouts x 4 resolutions + random_60_relaxed
-    assert jobs["simulate"] == 2 * 13
-    assert jobs["initial"] == 2 * 12
-    assert jobs["relax"] == 2
-    assert jobs["reference"] == 1
-    assert jobs["all"] == 1
-    expected = {"fields": 26, "figures": 2, "headline_figure": 1, "tables": 1, "report": 1}
-    for rule in EXPECTED_POSTPROCESSING:
-        assert jobs[rule] == expected[rule], rule
+    # per scheme: 3 layouts x 4 resolutions + random_60_relaxed + random_60_packed
+    assert jobs == {"initial": 2 * 12, "relax": 2, "pack": 2, "simulate": 2 * 14,
+                    "reference": 1, "fields": 28, "tables": 1, "figures": 2,
+                    "headline_figure": 1, "layout_quality": 1, "animate": 28,
+                    "animation_strip": 2, "report": 1, "all": 1}
+    # the sensitivity study is its own target: 2 paper + 2 tvf variants x 2 layouts x 2 n
+    sens = planned_jobs(wd, "sensitivity")
+    assert sens["simulate_variant"] == 16 and sens["fields_variant"] == 16
+    assert "report" not in sens and "animate" not in sens
 
 
 def test_single_case_target_plans_only_that_case(tmp_path: Path) -> None:
@@ -199,8 +197,8 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
     assert planned_jobs(wd, "all", "--configfile", "copy.yaml") == {}
     # a figure setting reruns the figures and the report only
     deep_update_config(wd, {"study": {"jitter": 0.3}, "postprocessing": {"dpi": 61}})
-    assert planned_jobs(wd, "all") == {"figures": 2, "headline_figure": 1, "report": 1,
-                                       "all": 1}
+    assert planned_jobs(wd, "all") == {"figures": 2, "headline_figure": 1, "layout_quality": 1,
+                                       "report": 1, "all": 1}
     # a reference setting reruns the reference and the postprocessing only
     deep_update_config(wd, {"postprocessing": {"dpi": 60}, "reference": {"n_cells": 10}})
     jobs = planned_jobs(wd, "all")
@@ -226,9 +224,10 @@ def test_one_case_through_a_cluster_executor(tmp_path: Path) -> None:
 def test_several_seeds_run_each_random_case_once_per_seed(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path, {"study": {"seeds": [1, 2], "schemes": ["paper"]}})
     jobs = planned_jobs(wd, "all")
-    # regular once (no randomness), pseudorandom and random twice each, two relaxed twins
-    assert jobs["simulate"] == 4 + 2 * 4 + 2 * 4 + 2
-    assert jobs["relax"] == 2
+    # regular once (no randomness), pseudorandom and random twice each, two relaxed and two
+    # packed twins
+    assert jobs["simulate"] == 4 + 2 * 4 + 2 * 4 + 2 + 2
+    assert jobs["relax"] == 2 and jobs["pack"] == 2
     assert planned_jobs(wd, "results/runs/paper/random_60_s2_relaxed/run.h5") == {
         "initial": 1, "relax": 1, "simulate": 1}
 
