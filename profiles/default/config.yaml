@@ -1,9 +1,7 @@
-# Portable defaults, picked up automatically by `snakemake` in this directory.
+# Portable defaults, picked up automatically by `snakemake` in this directory. Snakemake also
+# loads this workflow profile under `--profile profiles/slurm` and lets its keys win, so it sets
+# nothing a cluster profile needs to set (resources, latency-wait, executor).
 printshellcmds: true
 show-failed-logs: true
 rerun-incomplete: true
 keep-going: false
-latency-wait: 5
-default-resources:         # what a rule does not state (SPH rules state their own from config)
-  mem_mb: 1000
-  runtime: 10

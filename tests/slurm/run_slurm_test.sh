@@ -5,10 +5,11 @@
 # run files must agree bit for bit. Installs what it needs (as root), stops every daemon it
 # started and removes its temp dir, also on failure. See tests/slurm/README.md.
 #
-#   bash tests/slurm/run_slurm_test.sh          # ~3-4 min on 2 cores (+ ~15 s apt install)
+#   bash tests/slurm/run_slurm_test.sh     # as root; 2.5-4 min on 2 cores, apt install included
 #
 # Environment: VENV (default <repo>/.venv), KEEP_TMP=1 keeps the temp dir for inspection,
-# SLURM_TEST_PORT (default 6817; slurmd uses the next port).
+# SLURM_TEST_PORT (default 6817; slurmd uses the next port), SLURM_RUN_TIMEOUT and
+# LOCAL_RUN_TIMEOUT (default 420 and 300 s: the two snakemake runs).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -16,10 +17,14 @@ VENV="${VENV:-$REPO/.venv}"
 PY="$VENV/bin/python"
 SNAKEMAKE="$VENV/bin/snakemake"
 PORT="${SLURM_TEST_PORT:-6817}"
+SLURM_RUN_TIMEOUT="${SLURM_RUN_TIMEOUT:-420}"   # [s] limits of the two snakemake runs
+LOCAL_RUN_TIMEOUT="${LOCAL_RUN_TIMEOUT:-300}"
 T0=$SECONDS
 
+passed=0
+failed=0
 log() { printf '[slurm-test %4ds] %s\n' "$((SECONDS - T0))" "$*"; }
-die() { log "ERROR: $*"; exit 1; }
+die() { log "ERROR: $*"; echo "slurm: $passed passed, $((failed + 1)) failed"; exit 1; }
 
 [ "$(id -u)" -eq 0 ] || die "run as root (installs packages, runs slurmd)"
 [ -x "$PY" ] && [ -x "$SNAKEMAKE" ] || die "no $SNAKEMAKE: run 'make test' (or pip install -e '.[test]') first"
@@ -31,10 +36,12 @@ chmod 0755 "$TMP"   # munged checks the permissions of the directories it uses
 PIDS=()          # daemons started here, in start order
 RESULT=1
 STEPD_BEFORE=""  # slurmstepd processes that were there before (none, normally)
+ADDED_POLICY=0   # 1 while our /usr/sbin/policy-rc.d keeps apt from starting daemons
 
 cleanup() {
     local rc=$?
     set +e
+    [ "$ADDED_POLICY" = 1 ] && rm -f /usr/sbin/policy-rc.d
     # cancel whatever is still queued or running (a failed run), then stop the daemons
     if [ "${#PIDS[@]}" -gt 1 ] && [ -f "${SLURM_CONF:-}" ]; then
         timeout 10 scancel --full --quiet --user=root >/dev/null 2>&1
@@ -47,16 +54,16 @@ cleanup() {
     for ((i = ${#PIDS[@]} - 1; i >= 0; i--)); do   # reverse order: slurmd, slurmctld, munged
         pid="${PIDS[$i]}"
         kill -TERM "$pid" 2>/dev/null
-    done
-    for pid in "${PIDS[@]}"; do
         for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.2; done
         kill -KILL "$pid" 2>/dev/null
         wait "$pid" 2>/dev/null
     done
-    # a slurmstepd outlives slurmd by design: end those that appeared while we ran
-    for pid in $(pgrep -x slurmstepd 2>/dev/null); do
-        case " $STEPD_BEFORE " in *" $pid "*) ;; *) kill -KILL "$pid" 2>/dev/null ;; esac
-    done
+    # a slurmstepd outlives slurmd by design: end those that appeared after our slurmd started
+    if [ "${#PIDS[@]}" -ge 3 ]; then
+        for pid in $(pgrep -x slurmstepd 2>/dev/null); do
+            case " $STEPD_BEFORE " in *" $pid "*) ;; *) kill -KILL "$pid" 2>/dev/null ;; esac
+        done
+    fi
     if [ "$RESULT" -ne 0 ] && [ -d "$TMP/log" ]; then
         for f in "$TMP"/log/*.log; do
             echo "----- tail of $f"; tail -n 30 "$f"
@@ -83,16 +90,15 @@ done
 if [ "$need_install" = 1 ]; then
     log "installing munge slurmctld slurmd slurm-client"
     # keep the packages' postinst from starting the system-wide daemons
-    added_policy=0
     if [ ! -e /usr/sbin/policy-rc.d ]; then
         printf '#!/bin/sh\nexit 101\n' > /usr/sbin/policy-rc.d
         chmod +x /usr/sbin/policy-rc.d
-        added_policy=1
+        ADDED_POLICY=1
     fi
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq
     apt-get install -y -qq --no-install-recommends munge slurmctld slurmd slurm-client >/dev/null
-    [ "$added_policy" = 1 ] && rm -f /usr/sbin/policy-rc.d
+    [ "$ADDED_POLICY" = 1 ] && rm -f /usr/sbin/policy-rc.d && ADDED_POLICY=0
     log "installed $(dpkg-query -W -f='${Package} ${Version}\n' slurmctld | tr '\n' ' ')"
 else
     log "SLURM and munge already installed: $(dpkg-query -W -f='${Package} ${Version}' slurmctld 2>/dev/null || echo "slurmctld $(slurmctld -V)")"
@@ -102,6 +108,11 @@ fi
 # 2. a private munged and a one-node cluster, everything under $TMP
 # ---------------------------------------------------------------------------------------------
 HOST="$(hostname -s)"
+for port in "$PORT" "$((PORT + 1))"; do   # a system SLURM would answer here
+    if (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null; then
+        die "port $port is in use: set SLURM_TEST_PORT to a free pair of ports"
+    fi
+done
 STEPD_BEFORE="$(pgrep -x slurmstepd 2>/dev/null | tr '\n' ' ' || true)"
 mkdir -p "$TMP"/{munge,state,spool,log}
 chmod 0755 "$TMP/munge"   # clients need to reach the socket
@@ -225,6 +236,19 @@ def merge(base, new):
 
 
 merge(cfg, tiny)
+# sections that name cases of the study (relaxation, packing, sensitivity, ... as the
+# workflow grows) follow the tiny study: no extra twins, the tiny resolutions and layouts
+for name, section in cfg.items():
+    if name == "study" or not isinstance(section, dict):
+        continue
+    if isinstance(section.get("cases"), list):
+        section["cases"] = []
+    if isinstance(section.get("resolutions"), list):
+        section["resolutions"] = list(tiny["study"]["resolutions"])
+    if isinstance(section.get("distributions"), list):
+        section["distributions"] = [d for d in section["distributions"]
+                                    if d in tiny["study"]["distributions"]] \
+            or list(tiny["study"]["distributions"])
 cfg["numerics"]["paper"]["t_end"] = None  # paper: an end time would win over steps (tvf: steps win)
 with open(path, "w") as fh:
     yaml.safe_dump(cfg, fh, sort_keys=False)
@@ -239,7 +263,7 @@ dry_ok=0
 for attempt in 1 2 3; do
     rm -rf "$TMP/wf_slurm" "$TMP/wf_local"
     make_copy "$TMP/wf_slurm"
-    make_copy "$TMP/wf_local"
+    cp -a "$TMP/wf_slurm" "$TMP/wf_local"   # the same snapshot of the repository in both
     if (cd "$TMP/wf_slurm" && "$SNAKEMAKE" -n -q --cores 1 "${TARGETS[@]}" >"$TMP/log/dryrun.log" 2>&1); then
         dry_ok=1
         break
@@ -268,11 +292,17 @@ log "snakemake --profile profiles/slurm (4 targets, 7 SLURM jobs)"
 t_slurm=$SECONDS
 (
     cd "$TMP/wf_slurm"
-    "$SNAKEMAKE" --profile profiles/slurm "${TARGETS[@]}" \
+    # snakemake ignores SIGTERM while it waits for jobs: -k sends SIGKILL 30 s later
+    timeout -k 30 "$SLURM_RUN_TIMEOUT" "$SNAKEMAKE" --profile profiles/slurm "${TARGETS[@]}" \
         --slurm-status-command squeue \
         --slurm-init-seconds-before-status-checks 5 \
         --slurm-keep-successful-logs
-) >"$TMP/log/snakemake_slurm.log" 2>&1 || { tail -n 60 "$TMP/log/snakemake_slurm.log"; die "snakemake --profile profiles/slurm failed"; }
+) >"$TMP/log/snakemake_slurm.log" 2>&1 || {
+    rc=$?
+    tail -n 60 "$TMP/log/snakemake_slurm.log"
+    [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ] && die "snakemake --profile profiles/slurm timed out after ${SLURM_RUN_TIMEOUT}s"
+    die "snakemake --profile profiles/slurm failed (exit $rc)"
+}
 t_slurm=$((SECONDS - t_slurm))
 log "SLURM run finished in ${t_slurm}s"
 
@@ -282,13 +312,16 @@ log "SLURM run finished in ${t_slurm}s"
 t_local=$SECONDS
 (
     cd "$TMP/wf_local"
-    PYTHONPATH="$TMP/wf_local" "$SNAKEMAKE" -j2 "${TARGETS[@]}"
-) >"$TMP/log/snakemake_local.log" 2>&1 || { tail -n 60 "$TMP/log/snakemake_local.log"; die "local snakemake run failed"; }
+    PYTHONPATH="$TMP/wf_local" timeout -k 30 "$LOCAL_RUN_TIMEOUT" "$SNAKEMAKE" -j2 "${TARGETS[@]}"
+) >"$TMP/log/snakemake_local.log" 2>&1 || {
+    rc=$?
+    tail -n 60 "$TMP/log/snakemake_local.log"
+    [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ] && die "local snakemake run timed out after ${LOCAL_RUN_TIMEOUT}s"
+    die "local snakemake run failed (exit $rc)"
+}
 t_local=$((SECONDS - t_local))
 log "local run finished in ${t_local}s"
 
-passed=0
-failed=0
 check() {   # check NAME COMMAND...: one test case
     local name="$1"; shift
     if "$@"; then
@@ -342,7 +375,40 @@ fields_present() {
     done
 }
 
+profile_covers_rules() {
+    # every rule that becomes a SLURM job (not a localrule, not an input-only target) has the
+    # account and partition in the profile's set-resources (a new rule left out would be
+    # submitted without them)
+    (cd "$TMP/wf_slurm" && "$PY" - "$ACCOUNT" "$PARTITION" <<'PYEOF'
+import sys
+from pathlib import Path
+
+import yaml
+from snakemake.api import SnakemakeApi
+from snakemake.settings.types import OutputSettings, ResourceSettings
+
+account, partition = sys.argv[1:3]
+with open("profiles/slurm/config.yaml") as fh:
+    profile = yaml.safe_load(fh)
+set_resources = profile.get("set-resources") or {}
+with SnakemakeApi(OutputSettings()) as api:
+    workflow = api.workflow(resource_settings=ResourceSettings(), snakefile=Path("Snakefile"),
+                            workdir=Path("."))._workflow
+    remote = sorted(r.name for r in workflow.rules
+                    if not r.norun and r.name not in workflow._localrules)
+missing = [name for name in remote
+           if (set_resources.get(name) or {}).get("slurm_account") != account
+           or set_resources[name].get("slurm_partition") != partition]
+print(f"     rules submitted to SLURM: {' '.join(remote)}")
+if missing:
+    print(f"     missing from set-resources in profiles/slurm/config.yaml: {' '.join(missing)}")
+sys.exit(1 if missing else 0)
+PYEOF
+    )
+}
+
 check "all 7 jobs went through sbatch and exited 0" jobs_through_sbatch
+check "the profile gives every SLURM rule the account and partition" profile_covers_rules
 check "runs and fields exist in both copies" fields_present
 check "final/x and final/v of SLURM and local runs are bit-identical" compare_runs
 
