@@ -91,6 +91,7 @@ def _case_meta(run: RunData) -> dict[str, Any]:
         "n": int(a["n"]),
         "seed": int(a.get("seed", 0)),
         "relaxed": bool(a.get("relaxed", False)),
+        "start": str(a.get("start", "relaxed" if a.get("relaxed", False) else "layout")),
         "status": str(a.get("status", "unknown")),
         "steps": int(a.get("steps", 0)),
         "steps_done": int(a.get("steps_done", 0)),
@@ -103,16 +104,25 @@ def _case_meta(run: RunData) -> dict[str, Any]:
 
 
 def series_states(run: RunData) -> list[dict[str, Any]]:
-    """Every stored state in time order: each snapshot, and the final state when no snapshot
-    holds it; dicts as ``select_states`` gives them (x, v, rho [SI], time [s], step)."""
+    """Every stored state in time order, each with its ``instant`` k = 1, 2, ...: the k-th
+    snapshot interval (so that runs with a different number of steps line up instant by
+    instant), the final state taking the last instant; dicts as ``select_states`` gives them
+    (x, v, rho [SI], time [s], step) plus ``instant``."""
     done = int(run.attrs.get("steps_done", run.attrs.get("steps", 0)))
     dt = float(run.attrs.get("dt", run.params.get("dt", math.nan)))
-    out = [{"x": s["x"], "v": s["v"], "rho": s["rho"], "time": float(s.get("time", step * dt)),
-            "step": step} for step, s in sorted(run.snapshots.items()) if step <= done]
-    if not out or out[-1]["step"] != done:
-        out.append({"x": run.final["x"], "v": run.final["v"], "rho": run.final["rho"],
-                    "time": done * dt, "step": done})
-    return out
+    snaps = [(step, s) for step, s in sorted(run.snapshots.items()) if 0 < step <= done]
+    states = [{"x": s["x"], "v": s["v"], "rho": s["rho"], "time": float(s.get("time", step * dt)),
+               "step": step} for step, s in snaps]
+    if not states or states[-1]["step"] != done:
+        states.append({"x": run.final["x"], "v": run.final["v"], "rho": run.final["rho"],
+                       "time": done * dt, "step": done})
+    interval = snaps[0][0] if snaps else done
+    last = max(1, done // interval) if interval else 1
+    by_instant: dict[int, dict[str, Any]] = {}
+    for st in states:  # later states win: the final state replaces a snapshot just before it
+        k = min(last, max(1, round(st["step"] / interval))) if interval else 1
+        by_instant[k] = {**st, "instant": k}
+    return [by_instant[k] for k in sorted(by_instant)]
 
 
 def compute_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig | None = None,
@@ -227,11 +237,11 @@ def write_fields(path: str | Path, fields: CaseFields,
     step, time_s; root attributes: format, case metadata, config JSON, provenance)."""
     with atomic_output(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            for k_, state in enumerate(series or []):
+            for state in series or []:
                 g = f.create_group(f"series/{state.meta['averaged_steps'][-1]:06d}")
                 g.attrs["step"] = int(state.meta["averaged_steps"][-1])
                 g.attrs["time_s"] = float(state.meta["averaged_times_s"][-1])
-                g.attrs["instant"] = k_ + 1
+                g.attrs["instant"] = int(state.meta["instant"])
                 for name, arr in series_grids(state).items():
                     g[name] = arr
             f.attrs["format"] = FIELDS_FORMAT
@@ -341,11 +351,16 @@ def process_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig,
                     run.attrs.get("case_id"), run.attrs.get("status"))
     fields = compute_case(run, ref_velocity, config)
     metrics = case_metrics(fields)
-    series = [compute_case(run, ref_velocity, config, states=[st]) for st in series_states(run)]
+    series = []
+    for st in series_states(run):
+        state = compute_case(run, ref_velocity, config, states=[st])
+        state.meta["instant"] = st["instant"]
+        series.append(state)
     if series_path is not None:
-        rows = [{**case_metrics(state), "instant": k + 1,
+        instants = [st["instant"] for st in series_states(run)]
+        rows = [{**case_metrics(state), "instant": k,
                  "time_s": state.meta["averaged_times_s"][-1]}
-                for k, state in enumerate(series)]
+                for k, state in zip(instants, series, strict=True)]
         write_csv(pd.DataFrame(rows), series_path)
     write_fields(fields_path, fields, series)
     write_csv(profile_frame(fields), profiles_path)
