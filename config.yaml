@@ -59,6 +59,19 @@ relaxation:                # the paper's "allowed to reach equilibrium" 60^2 ran
   min_steps: 200           # ... but not before this many steps
   max_steps: 40000         # ... and at the latest after this many steps
 
+packing:                   # packed starts, as modern SPH prepares a layout (cavity/packing.py)
+  cases: [random_60]       # {distribution}_{n} that get a _packed twin (each scheme), from
+                           # the same random layout, moved by residual descent on the
+                           # kernel-gradient sum with the scheme's kernel and walls
+  tolerance: 1.0e-4        # stop once the largest move of an iteration is below this [h]
+  max_iterations: 20000    # ... or at this cap (reported in packed.h5)
+
+sensitivity:               # `snakemake -j2 sensitivity` (not part of all): results/sensitivity/
+  variants: [dt_half, dt_half_xsph_half, c0_half, c0_double]   # paper: dt/2 (XSPH as is), dt/2
+                           # with eps_X/2; tvf: c0 x0.5 and x2 around auto
+  distributions: [regular, random]
+  resolutions: [60, 80]
+
 reference:                 # scikit-fem Stokes solve, Taylor-Hood P2/P1
   n_cells: 128             # graded tensor cells per side (each split into four triangles)
   grading: 3.0             # tanh stretching toward the walls (0: uniform)

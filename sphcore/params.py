@@ -15,7 +15,7 @@ from typing import Any
 
 DISTRIBUTIONS = ("regular", "pseudorandom", "random")
 SCHEMES = ("paper", "tvf")
-STARTS = ("layout", "relaxed")
+STARTS = ("layout", "relaxed", "packed")
 BOUNDARIES = ("reflect", "none")  # how pseudo-random shifts treat the d/2 margin to the walls
 
 
@@ -199,7 +199,7 @@ class CaseSpec:
     seed: int = 1
     jitter: float = 0.3  # pseudo-random shift, fraction of the spacing
     boundary: str = "reflect"  # pseudo-random shifts mirrored to stay d/2 off the walls, or "none"
-    start: str = "layout"  # "layout" (as generated) or "relaxed" (after a pre-relaxation)
+    start: str = "layout"  # "layout" (as generated), "relaxed" (pre-relaxation), "packed"
     case_id: str = ""
 
     def __post_init__(self) -> None:

@@ -113,6 +113,11 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
             raise ConfigError(f"config key relaxation.cases[{i}]: {key!r} is not a case of the "
                               f"study (distributions x resolutions: {sorted(known)}); add it to "
                               "the study or remove it from relaxation.cases.")
+    for i, key in enumerate(config.get("packing", {}).get("cases", [])):
+        if key not in known:
+            raise ConfigError(f"config key packing.cases[{i}]: {key!r} is not a case of the "
+                              f"study (distributions x resolutions: {sorted(known)}); add it to "
+                              "the study or remove it from packing.cases.")
     relax = config["relaxation"]
     if relax["min_steps"] > relax["max_steps"]:
         raise ConfigError("config key relaxation.min_steps: must not exceed "
@@ -159,13 +164,14 @@ def case_table(config: dict) -> pd.DataFrame:
 
     Case ids follow ``{distribution}_{n}``, with ``_s{seed}`` for pseudorandom/random when
     several seeds are configured (the regular lattice has no randomness: one run), and
-    ``_relaxed`` for the pre-relaxed twins listed in relaxation.cases; every scheme of
-    study.schemes runs every case.
+    ``_relaxed`` / ``_packed`` for the twins listed in relaxation.cases / packing.cases; every
+    scheme of study.schemes runs every case.
     """
     study = config["study"]
     seeds = list(study["seeds"])
     several = len(seeds) > 1
     relax = set(config["relaxation"]["cases"])
+    packed = set(config.get("packing", {}).get("cases", []))
     rows = []
     for scheme in study.get("schemes", ["paper"]):
         for dist in study["distributions"]:
@@ -175,9 +181,11 @@ def case_table(config: dict) -> pd.DataFrame:
                     common = dict(scheme=scheme, distribution=dist, n=int(n), seed=int(seed))
                     rows.append(dict(key=f"{scheme}/{base}", case_id=base, **common,
                                      start="layout", relaxed=False, parent=None))
-                    if f"{dist}_{n}" in relax:
-                        rows.append(dict(key=f"{scheme}/{base}_relaxed", case_id=f"{base}_relaxed",
-                                         **common, start="relaxed", relaxed=True, parent=base))
+                    for start, chosen in (("relaxed", relax), ("packed", packed)):
+                        if f"{dist}_{n}" in chosen:
+                            rows.append(dict(key=f"{scheme}/{base}_{start}",
+                                             case_id=f"{base}_{start}", **common, start=start,
+                                             relaxed=start == "relaxed", parent=base))
     return pd.DataFrame(rows).set_index("key", drop=False)
 
 

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 LINES = ("v_horizontal", "u_vertical")
-ID_COLUMNS = ("scheme", "case_id", "distribution", "n", "seed", "relaxed")
+ID_COLUMNS = ("scheme", "case_id", "distribution", "n", "seed", "relaxed", "start")
 PROFILE_COLUMNS = (*ID_COLUMNS, "line", "coordinate_over_L", "value_over_U", "source")
 
 

@@ -170,7 +170,8 @@ def metrics_summary(metrics: pd.DataFrame) -> pd.DataFrame:
     """Mean and sample std (ddof = 1; NaN with a single seed) of every numeric metric per
     (scheme, distribution, n, relaxed) over the complete runs, with ``n_seeds`` (all runs)
     and ``n_complete``. Columns ``{m}_mean``, ``{m}_std``."""
-    keys = (["scheme"] if "scheme" in metrics else []) + ["distribution", "n", "relaxed"]
+    keys = (["scheme"] if "scheme" in metrics else []) + ["distribution", "n", "relaxed"] + \
+        (["start"] if "start" in metrics else [])
     if metrics.empty:
         return pd.DataFrame(columns=[*keys, "n_seeds", "n_complete"])
     skip = set(ID_COLUMNS) | {"status"}

@@ -83,7 +83,7 @@ def seed_summary(metrics: pd.DataFrame) -> pd.DataFrame:
     """Per (scheme, distribution, n, relaxed): runs, complete runs, the divergence rate with
     its 95 % Wilson interval, and for each summary metric the mean, sample std and 95 %
     bootstrap interval of the mean over the complete runs (NaN spread with one seed)."""
-    keys = ["scheme", "distribution", "n", "relaxed"]
+    keys = ["scheme", "distribution", "n", "relaxed"] + (["start"] if "start" in metrics else [])
     rows = []
     for group, sub in metrics.groupby(keys, sort=False):
         done = sub[sub["status"] == "complete"]

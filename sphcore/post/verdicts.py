@@ -228,8 +228,11 @@ def decide(sample: Sample, cfg: PostConfig, cid: int) -> ClaimResult:
 
 
 def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
-    """One row per run: the measures averaged over the given instants (1 = first stored)."""
+    """One row per run: the measures averaged over the given instants (1 = first stored);
+    packed starts are not part of the paper's claims and are left out."""
     sub = series[series["instant"].isin(list(instants))]
+    if "start" in sub:
+        sub = sub[sub["start"] != "packed"]
     ids = ["scheme", "case_id", "distribution", "n", "seed", "relaxed"]
     num = [c for c in sub.columns if c not in ids and c not in ("status", "instant")
            and pd.api.types.is_numeric_dtype(sub[c])]

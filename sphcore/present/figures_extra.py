@@ -208,6 +208,8 @@ def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTI
     against n for each layout, one column per scheme, shared y-axes per row; mean with the
     min-max range over seeds as error bars. Relaxed twins and diverged runs are left out."""
     base = metrics[(~metrics["relaxed"].astype(bool)) & (metrics["status"] == "complete")]
+    if "start" in base:
+        base = base[base["start"] == "layout"]
     schemes = list(dict.fromkeys(base["scheme"])) or ["paper"]
     fig, axes = _grid_figure(len(HEADLINE_METRICS), len(schemes), panel=3.2)
     for i, (metric, label) in enumerate(HEADLINE_METRICS):
@@ -249,6 +251,8 @@ def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUT
     every layout (colour) and n (line style, darker = finer), one column per scheme; the
     spin-up time after which claims are judged as a dashed line. Relaxed twins left out."""
     base = series[~series["relaxed"].astype(bool)]
+    if "start" in base:
+        base = base[base["start"] == "layout"]
     schemes = list(dict.fromkeys(base["scheme"])) or ["paper"]
     metrics = (("common_rms_error_over_U", "field error on the common mask / U"),
                ("profile_noise_over_U", "centreline noise / U"))
@@ -281,4 +285,61 @@ def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUT
         if i == 0:
             axes[0, -1].legend(fontsize=6, ncol=3, loc="upper right")
     fig.suptitle("Error and noise over time (claims are judged right of the dashed line)")
+    return fig
+
+
+START_NAMES = {"layout": "", "relaxed": " relaxed", "packed": " packed"}
+
+
+def fig_layout_quality(table: pd.DataFrame, nearest: Mapping[tuple[str, str], np.ndarray],
+                       n: int | None = None) -> Figure:
+    """Histograms of nearest-neighbour distance / spacing of the initial layouts at one
+    resolution (default: 60 if present, else the finest), one panel per scheme: regular,
+    pseudo-random, random and the relaxed and packed starts."""
+    ns = sorted({int(v) for v in table["n"]})
+    n = n if n is not None else (60 if 60 in ns else ns[-1])
+    schemes = list(dict.fromkeys(table["scheme"]))
+    fig, axes = _grid_figure(1, len(schemes), panel=3.4)
+    bins = np.linspace(0.0, 1.6, 41)
+    for j, scheme in enumerate(schemes):
+        ax = axes[0, j]
+        sub = table[(table["scheme"] == scheme) & (table["n"] == n)]
+        for row in sub.itertuples():
+            colour = COLOURS.get("relaxed" if row.start == "relaxed" else row.distribution,
+                                 "0.3")
+            style = "--" if row.start == "packed" else "-"
+            ax.hist(nearest[(scheme, row.case_id)], bins=bins, histtype="step", color=colour,
+                    ls=style, lw=1.2, density=True,
+                    label=f"{NAMES.get(row.distribution, row.distribution)}"
+                          f"{START_NAMES.get(row.start, '')}")
+        ax.set_xlabel("nearest-neighbour distance / spacing L/n")
+        ax.set_title(f"{SCHEME_TITLES.get(scheme, scheme)}, {n}²", fontsize=9)
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.set_ylabel("probability density")
+            ax.legend(fontsize=7)
+    fig.suptitle("Initial layouts: nearest-neighbour distances")
+    return fig
+
+
+def fig_sensitivity(table: pd.DataFrame) -> Figure:
+    """The ratio error(80²)/error(60²) (left) and noise(80²)/noise(60²) (right) per variant
+    and layout, both schemes: above 1 means "80² is worse"."""
+    fig, axes = _grid_figure(1, 2, panel=3.6)
+    labels = list(dict.fromkeys(table["scheme"] + ": " + table["variant"]))
+    for j, (metric, title) in enumerate((("rms_abs_error_over_U", "field error"),
+                                         ("profile_noise_over_U", "centreline noise"))):
+        ax = axes[0, j]
+        for k, d in enumerate(dict.fromkeys(table["distribution"])):
+            sub = table[table["distribution"] == d]
+            pos = [labels.index(f"{r.scheme}: {r.variant}") + 0.2 * k for r in sub.itertuples()]
+            ax.barh(pos, sub[f"{metric}_ratio_80_60"], height=0.2,
+                    color=COLOURS.get(d, "0.3"), label=NAMES.get(d, d))
+        ax.axvline(1.0, color="k", lw=0.8)
+        ax.set_yticks(range(len(labels)), labels, fontsize=7)
+        ax.set_xlabel(f"{title} 80² / 60²")
+        ax.grid(alpha=0.3, axis="x")
+        if j == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle("Is 80² worse than 60²? Ratios per variant (> 1: worse)")
     return fig

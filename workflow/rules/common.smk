@@ -5,6 +5,8 @@ import re
 from pathlib import Path
 
 from sphcore.present.names import FIGURE_NAMES
+from sphcore.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
+from sphcore.sensitivity import variant_params
 from sphcore.sources import SOLVER_MODULES, source_hash
 from sphcore.study import (
     ConfigError,
@@ -46,8 +48,9 @@ def _alternation(ids):
 wildcard_constraints:
     scheme=_alternation(SCHEMES),
     case=_alternation(CASE_IDS),
-    base=_alternation(sorted(set(CASES.loc[~CASES["relaxed"], "case_id"]))),
-    relaxed_case=_alternation(sorted(set(CASES.loc[CASES["relaxed"], "case_id"]))),
+    base=_alternation(sorted(set(CASES.loc[CASES["start"] == "layout", "case_id"]))),
+    relaxed_case=_alternation(sorted(set(CASES.loc[CASES["start"] == "relaxed", "case_id"]))),
+    packed_case=_alternation(sorted(set(CASES.loc[CASES["start"] == "packed", "case_id"]))),
 
 
 def case_dir(key):
@@ -71,14 +74,22 @@ def keys_of(scheme):
     return [k for k in ALL_KEYS if CASES.loc[k, "scheme"] == scheme]
 
 
+def packed_file(key):
+    return f"{case_dir(key)}/packed.h5"
+
+
 def get_start_file(wildcards):
-    """A plain case starts from its own layout, a relaxed twin from its relaxation."""
+    """A plain case starts from its own layout, a relaxed or packed twin from its
+    preparation."""
     key = f"{wildcards.scheme}/{wildcards.case}"
-    return relax_file(key) if CASES.loc[key, "relaxed"] else initial_file(key)
+    start = CASES.loc[key, "start"]
+    return {"relaxed": relax_file, "packed": packed_file}.get(start, initial_file)(key)
 
 
 def get_parent_initial(wildcards):
-    row = CASES.loc[f"{wildcards.scheme}/{wildcards.relaxed_case}"]
+    """The initial layout a relaxed or packed twin is prepared from (its parent's)."""
+    case = getattr(wildcards, "relaxed_case", None) or wildcards.packed_case
+    row = CASES.loc[f"{wildcards.scheme}/{case}"]
     return initial_file(f"{row['scheme']}/{row['parent']}")
 
 
@@ -153,6 +164,7 @@ def get_final_targets():
         + [f"results/figures/{scheme}/{fig}.{ext}" for scheme in SCHEMES for fig in FIGURES
            for ext in ("png", "pdf")]
         + [f"results/figures/{fig}.{ext}" for fig in HEADLINE_FIGURES for ext in ("png", "pdf")]
+        + ["results/tables/layout_quality.csv", "results/figures/fig_layout_quality.png"]
         + ANIMATIONS
         + ["results/report/summary.html", "results/report/summary.pdf"]
     )

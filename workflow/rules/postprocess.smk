@@ -108,3 +108,34 @@ rule headline_figure:
         ENV
     script:
         "../scripts/headline_figure.py"
+
+
+def layout_files():
+    """Every initial layout of the study: each case's own, each relaxation's and packing's
+    final positions (the start of the _relaxed / _packed run)."""
+    out = []
+    for k in ALL_KEYS:
+        start = CASES.loc[k, "start"]
+        out.append({"layout": initial_file, "relaxed": relax_file,
+                    "packed": packed_file}[start](k))
+    return out
+
+
+rule layout_quality:
+    input:
+        layouts=layout_files(),
+    output:
+        table=report("results/tables/layout_quality.csv",
+                     caption="../report/table_layout_quality.rst", category="Tables"),
+        png=report("results/figures/fig_layout_quality.png",
+                   caption="../report/fig_layout_quality.rst", category="Figures"),
+        pdf="results/figures/fig_layout_quality.pdf",
+    params:
+        post=canonical(config_subset(POST, FIGURE_KEYS)),
+        code=source_hash(("cavity/packing", "solver", "present/figures_extra")),
+    log:
+        "logs/layout_quality.log",
+    conda:
+        ENV
+    script:
+        "../scripts/layout_quality.py"

@@ -41,6 +41,27 @@ rule relax:
         "../scripts/relax.py"
 
 
+rule pack:
+    input:
+        get_parent_initial,
+    output:
+        "results/runs/{scheme}/{packed_case}/packed.h5",
+    params:
+        case=lambda w: get_case_params(w, "packed_case"),
+        scheme=get_scheme_json,
+        packing=canonical({k: v for k, v in config["packing"].items() if k != "cases"}),
+        solver=SOLVER_HASH,
+    log:
+        "logs/pack/{scheme}/{packed_case}.log",
+    benchmark:
+        "benchmarks/pack/{scheme}/{packed_case}.tsv"
+    threads: config["resources"]["threads_per_run"]
+    conda:
+        ENV
+    script:
+        "../scripts/pack.py"
+
+
 rule simulate:
     input:
         get_start_file,

@@ -137,6 +137,42 @@ properties:
       ke_fraction: {description: stop when kinetic energy < this fraction of its peak, type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-6}
       min_steps: {description: fewest relaxation steps, type: integer, minimum: 1, default: 200}
       max_steps: {description: most relaxation steps, type: integer, minimum: 1, default: 40000}
+  packing:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      cases:
+        description: "{distribution}_{n} cases of the study that get a packed twin (residual descent on the kernel-gradient sum, each scheme's kernel and walls)"
+        type: array
+        uniqueItems: true
+        items: {$ref: "#/definitions/case_key"}
+        default: [random_60]
+      tolerance: {description: "stop when the largest move of an iteration is below this, in units of h", type: number, exclusiveMinimum: 0, default: 1.0e-4}
+      max_iterations: {description: "cap on the descent iterations (reported when reached)", type: integer, minimum: 1, default: 20000}
+  sensitivity:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      variants:
+        description: "variants run by `snakemake sensitivity`: paper dt_half, dt_half_xsph_half; tvf c0_half, c0_double"
+        type: array
+        uniqueItems: true
+        items: {type: string, enum: [dt_half, dt_half_xsph_half, c0_half, c0_double]}
+        default: [dt_half, dt_half_xsph_half, c0_half, c0_double]
+      distributions:
+        description: layouts of the sensitivity runs
+        type: array
+        uniqueItems: true
+        items: {type: string, enum: [regular, pseudorandom, random]}
+        default: [regular, random]
+      resolutions:
+        description: resolutions of the sensitivity runs (must be in study.resolutions)
+        type: array
+        uniqueItems: true
+        items: {type: integer, minimum: 2}
+        default: [60, 80]
   reference:
     type: object
     additionalProperties: false

@@ -24,9 +24,11 @@ with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
     # a diverged run (study.on_divergence: record) shows its last state, not a flow: leave it out
     cases = [c for c in (read_fields(p) for p in sm.input.fields)
-             if c.meta.get("status") == "complete"]
+             if c.meta.get("status") == "complete" and c.meta.get("start") != "packed"]
     metrics = pd.read_csv(sm.input.metrics)
-    metrics = metrics[metrics["scheme"] == sm.wildcards.scheme]
+    # the paper's figures show its cases and the relaxed twin; packed starts have their own
+    metrics = metrics[(metrics["scheme"] == sm.wildcards.scheme)
+                      & (metrics.get("start", "layout") != "packed")]
     done = set(metrics.loc[metrics["status"] == "complete", "case_id"])
     for case in sorted(set(metrics["case_id"]) - done):
         log.warning("%s did not complete: left out of the figures", case)
