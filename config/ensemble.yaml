@@ -12,3 +12,5 @@ relaxation:
   cases: [random_60]       # one relaxed twin per seed
 postprocessing:
   animations: false        # 188 runs: no GIF of each
+packing:
+  cases: []                # the packed start is a single-seed comparison of the default study
