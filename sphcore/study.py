@@ -101,8 +101,11 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
                               f"{_WHERE}.")
         hint = ""
         if isinstance(err.instance, str) and _looks_numeric(err.instance):
-            hint = (f" YAML reads {err.instance!r} as text: write it with a decimal point "
-                    f"and a signed exponent, e.g. {_yaml_float(err.instance)}.")
+            if "integer" in str(err.validator_value) or err.instance.isdigit():
+                hint = f" It is text ({err.instance!r}): write the number without quotes."
+            else:
+                hint = (f" YAML reads {err.instance!r} as text: write it with a decimal point "
+                        f"and a signed exponent, e.g. {_yaml_float(err.instance)}.")
         raise ConfigError(f"config key {key}: {err.message}.{hint} {_WHERE} (allowed values: "
                           "workflow/schemas/config.schema.yaml).")
     _fill_defaults(schema, config)
