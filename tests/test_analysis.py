@@ -270,9 +270,11 @@ def metrics_table(error, noise, seeds=(1,), spread=0.0, relaxed=None, drop=(),
         e, z = relaxed if rel else (error[(d, n)], noise[(d, n)])
         for k, s in enumerate(seeds):
             sign = (-1) ** k
-            rows.append({"case_id": cid if len(seeds) == 1 else f"{cid}_s{s}",
+            rows.append({"scheme": "paper",
+                         "case_id": cid if len(seeds) == 1 else f"{cid}_s{s}",
                          "distribution": d, "n": n, "seed": s, "relaxed": rel,
                          "status": (status or {}).get(cid, "complete"),
+                         "common_rms_error_over_U": e * (1 + sign * spread),
                          "rms_abs_error_over_U": e * (1 + sign * spread),
                          "profile_noise_over_U": z * (1 + sign * spread)})
     return pd.DataFrame(rows)
@@ -294,11 +296,15 @@ def paper_like():
 
 
 def verdicts(df, cfg=None):
-    out = A.evaluate_claims(df, cfg)
-    assert list(out.columns) == ["claim_id", "claim", "metric", "values", "threshold",
-                                 "verdict", "note"]
-    assert set(out["verdict"]) <= {"reproduced", "not reproduced", "inconclusive"}
-    return dict(zip(out["claim_id"], out["verdict"], strict=True))
+    """The six verdicts of sphcore.post.verdicts on a one-instant table."""
+    from sphcore.post.verdicts import CLAIMS, VERDICTS, Sample, decide
+
+    sample = Sample(df.assign(relaxed=df["relaxed"].astype(bool)) if not df.empty else
+                    pd.DataFrame(columns=["scheme", "case_id", "distribution", "n", "seed",
+                                          "relaxed", "status"]))
+    out = {cid: decide(sample, cfg or A.PostConfig(), cid).verdict for cid in CLAIMS}
+    assert set(out.values()) <= set(VERDICTS)
+    return out
 
 
 def test_claims_all_reproduced_on_paper_like_numbers():
@@ -307,15 +313,30 @@ def test_claims_all_reproduced_on_paper_like_numbers():
     assert v == {i: "reproduced" for i in range(1, 7)}
 
 
-def test_claims_not_reproduced_when_the_numbers_say_otherwise():
+def test_claims_partly_reproduced_when_some_parts_say_otherwise():
+    # one failing comparison among holding ones makes a claim "partly reproduced"
     error, noise = paper_like()
-    noise[("pseudorandom", 60)] = 0.0005  # quieter than regular at 60: claim 1 fails
-    noise[("random", 80)] = 0.005  # quieter than pseudorandom at 80: claim 2 fails
-    error[("random", 20)] = 1.1 * error[("random", 40)]  # not "clearly" larger: claim 3 fails
-    error[("regular", 80)] = 0.9 * error[("regular", 60)]  # regular improves: claim 4 fails
-    relaxed = (0.5 * error[("random", 60)], 0.03)  # relaxation halves the error: claim 5 fails
-    error[("pseudorandom", 40)] = 0.001  # a coarse pseudorandom case is best: claim 6 fails
+    noise[("pseudorandom", 60)] = 0.0004  # quieter than regular at 60: claim 1 partly
+    noise[("random", 80)] = 0.004  # quieter than pseudorandom at 80: claim 2 partly
+    error[("random", 20)] = 1.1 * error[("random", 40)]  # not "clearly" larger: claim 3 partly
+    error[("regular", 80)] = 0.9 * error[("regular", 60)]  # regular improves: claim 4 partly
+    relaxed = (0.5 * error[("random", 60)], 0.03)  # relaxation halves the error: claim 5 partly
     v = verdicts(metrics_table(error, noise, relaxed=relaxed))
+    # claim 6: the lowest error is regular and fine, the lowest noise now pseudo-random 60^2
+    assert v == {1: "partly reproduced", 2: "partly reproduced", 3: "partly reproduced",
+                 4: "partly reproduced", 5: "partly reproduced", 6: "partly reproduced"}
+
+
+def test_claims_not_reproduced_when_every_part_says_otherwise():
+    error, noise = paper_like()
+    for n in (40, 60, 80):  # regular the noisiest, random the quietest everywhere
+        noise[("regular", n)], noise[("random", n)] = noise[("random", n)], 1e-4
+    for d in DISTS:  # 20^2 as good as 40^2, 80^2 better than 60^2, relaxation helps
+        error[(d, 20)] = error[(d, 40)]
+        error[(d, 80)] = 0.5 * error[(d, 60)]
+    # a pseudo-random case has the lowest error (claim 6 fails), still 80^2 better than 60^2
+    error[("pseudorandom", 60)], error[("pseudorandom", 80)] = 0.001, 0.0005
+    v = verdicts(metrics_table(error, noise, relaxed=(0.01, 1e-5)))
     assert v == {i: "not reproduced" for i in range(1, 7)}
 
 
@@ -323,32 +344,37 @@ def test_claim_4_requires_random_to_worsen_the_most():
     error, noise = paper_like()
     error[("regular", 80)] = 3.0 * error[("regular", 60)]
     v = verdicts(metrics_table(error, noise, relaxed=(0.08, 0.03)))
-    assert v[4] == "not reproduced"
+    assert v[4] == "partly reproduced"  # every layout worse, but not random the most
 
 
-def test_claims_inconclusive_for_missing_or_incomplete_cases():
+def test_claims_undecided_for_missing_cases_and_a_divergence_counts_as_worse():
     error, noise = paper_like()
     # The tiny test grid: 2 distributions x 2 resolutions, no relaxed case.
     tiny = {k: v for k, v in error.items() if k[0] in ("regular", "random") and k[1] in (10, 12)}
-    assert verdicts(metrics_table(tiny, noise)) == {i: "inconclusive" for i in range(1, 7)}
-    v = verdicts(metrics_table(error, noise, drop=("pseudorandom_40", "random_60_relaxed")))
-    assert v[1] == v[2] == v[3] == v[5] == v[6] == "inconclusive"
+    assert verdicts(metrics_table(tiny, noise)) == {i: "undecided" for i in range(1, 7)}
+    v = verdicts(metrics_table(error, noise, drop=("random_60_relaxed",)))
+    assert v[5] == "undecided" and v[4] == "reproduced"
+    # a diverged 80^2 random run is lower quality, and random then worsens the most
+    v = verdicts(metrics_table(error, noise, relaxed=(0.08, 0.03),
+                               status={"random_80": "diverged"}))
     assert v[4] == "reproduced"
-    out = A.evaluate_claims(metrics_table(error, noise, relaxed=(0.08, 0.03),
-                                          status={"random_80": "diverged"}))
-    row = out[out["claim_id"] == 4].iloc[0]
-    assert row["verdict"] == "inconclusive" and "random_80" in row["note"]
-    assert verdicts(pd.DataFrame()) == {i: "inconclusive" for i in range(1, 7)}
+    assert verdicts(pd.DataFrame()) == {i: "undecided" for i in range(1, 7)}
 
 
-def test_claims_use_the_seed_spread():
+def test_claims_use_the_seed_intervals():
     error, noise = paper_like()
-    # A 30 % seed-to-seed variation swamps the 1.2x worsening of regular from 60 to 80 ...
-    wide = verdicts(metrics_table(error, noise, seeds=(1, 2), spread=0.3,
-                                  relaxed=(0.08, 0.03)))
-    assert wide[4] == "inconclusive"
+    seeds = (1, 2, 3, 4, 5, 6)
+    # a 30 % seed-to-seed variation (alternating, not shared by the two resolutions of a
+    # pair) swamps the 1.2x worsening of regular from 60 to 80 ...
+    table = metrics_table(error, noise, seeds=seeds, spread=0.3, relaxed=(0.08, 0.03))
+    flip = table["n"] == 80  # opposite sign at 80: the pairing does not cancel it
+    table.loc[flip, "common_rms_error_over_U"] = [
+        e / (1 + (-1) ** k * 0.3) * (1 - (-1) ** k * 0.3)
+        for k, e in enumerate(table.loc[flip, "common_rms_error_over_U"])]
+    wide = verdicts(table)
+    assert wide[4] in ("undecided", "partly reproduced")
     assert wide[3] == "reproduced"  # ... but not the 3x ratios of 20 against 40
-    narrow = verdicts(metrics_table(error, noise, seeds=(1, 2), spread=0.01,
+    narrow = verdicts(metrics_table(error, noise, seeds=seeds, spread=0.01,
                                     relaxed=(0.08, 0.03)))
     assert narrow == {i: "reproduced" for i in range(1, 7)}
 
@@ -413,11 +439,10 @@ def test_fields_step_end_to_end(tiny_run, tmp_path):
         assert "u/U" in h["sph/u_over_U"].attrs["unit"]
         assert h["error/e_abs"].shape == (24, 24)
 
-    # Aggregation of this one case does not crash and says inconclusive.
+    # Aggregation of this one case does not crash and says undecided.
     table = A.read_metrics([out["m"]])
     assert len(table) == 1 and table.loc[0, "n"] == 10
-    claims = A.evaluate_claims(table)
-    assert set(claims["verdict"]) == {"inconclusive"}
+    assert set(verdicts(table).values()) == {"undecided"}
     assert len(A.read_profiles([out["p"]])) == len(prof)
 
 

@@ -7,8 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphcore.params import CaseSpec, SchemeParams
-from sphcore.solver.neighbours import find_neighbours
+from sphcore.cavity.case import initial_particles
+from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.records import FAIL_NONE, HISTORY_FIELDS
+from sphcore.schemes import get_scheme
+from sphcore.solver.neighbours import find_neighbours_into, new_verlet_rows
 
 
 def distances(x: np.ndarray) -> np.ndarray:
@@ -28,12 +31,26 @@ def off_boundary(pairs: set[tuple[int, int]], x: np.ndarray, radius: float) -> s
 
 
 def cell_pairs(x: np.ndarray, radius: float) -> set[tuple[int, int]]:
+    """The cell-list pairs as the solver obtains them: find_neighbours_into with preallocated
+    rows, enlarged to the returned need and searched again while a row overflowed."""
     lo, hi = float(x.min()), float(x.max())
-    nbr, _, cnt = find_neighbours(x, radius, lo, hi, 4)
+    n = x.shape[0]
+    cap = 4
+    while True:
+        nbr = np.empty((n, cap), np.int32)
+        dist = np.empty((n, cap))
+        cnt = np.zeros(n, np.int64)
+        need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)
+        assert need == (cnt.max() if n else 0)
+        if need <= cap:
+            break
+        cap = int(need)
     out = set()
     for i in range(x.shape[0]):
         row = nbr[i, : cnt[i]]
         assert np.all(np.diff(row) > 0), "rows are sorted by index with no duplicates"
+        np.testing.assert_allclose(dist[i, : cnt[i]], np.hypot(*(x[i] - x[row]).T), rtol=1e-14,
+                                   atol=1e-300)
         out |= {(i, int(j)) for j in row}
     return out
 
@@ -73,10 +90,6 @@ def test_coincident_particles_are_neighbours() -> None:
 
 
 def _stepper(scheme_name: str, n: int = 20, seed: int = 3):
-    from sphcore.cavity.case import initial_particles
-    from sphcore.params import TVFParams
-    from sphcore.schemes import get_scheme
-
     params = SchemeParams() if scheme_name == "paper" else TVFParams()
     scheme = get_scheme(scheme_name)
     parts = initial_particles(CaseSpec("random", n, seed=seed), params)
@@ -84,8 +97,6 @@ def _stepper(scheme_name: str, n: int = 20, seed: int = 3):
 
 
 def _advance(stepper, first: bool, nsteps: int) -> None:
-    from sphcore.records import HISTORY_FIELDS, FAIL_NONE
-
     hist = np.full((nsteps, len(HISTORY_FIELDS)), np.nan)
     done, code, _ = stepper.advance(first, nsteps, hist)
     assert (done, code) == (nsteps, FAIL_NONE)
@@ -125,7 +136,8 @@ def test_scheme_sums_over_exactly_the_pairs_within_the_support_after_particles_m
     radius = support * h
     want = brute_pairs(x_eval, radius)
     if scheme_name == "tvf":  # TVF.md: a pair at r = 0 contributes nothing (none here anyway)
-        want = {(i, j) for i, j in want if distances(x_eval)[i, j] > 0}
+        r = distances(x_eval)
+        want = {(i, j) for i, j in want if r[i, j] > 0}
     got = _used_pairs(stepper)
     # wall-wall pairs sit on a lattice, some exactly at r = support: not counted either way
     got_c, want_c = off_boundary(got, x_eval, radius), off_boundary(want, x_eval, radius)
@@ -141,8 +153,6 @@ def test_run_equals_the_same_run_with_rows_rebuilt_every_step(scheme_name: str,
     """When the candidate rows are rebuilt does not change which pairs are summed, nor their
     order (ascending j), so a run must equal, bit for bit, the same run in which the rows are
     thrown away before every step (a fresh, never-built row set always builds)."""
-    from sphcore.solver.neighbours import new_verlet_rows
-
     _, normal, a = _stepper(scheme_name)
     _advance(normal, True, steps)
     _, fresh, b = _stepper(scheme_name)

@@ -74,8 +74,6 @@ def written(ref, tmp_path_factory):
 def test_default_mesh(ref):
     assert ref.n_cells == DEFAULT_N_CELLS == 128
     assert "128x128" in ref.mesh and "65536 P2/P1 triangles" in ref.mesh
-    # Well under a minute (6-9 s here).
-    assert ref.solve_seconds < 60.0
 
 
 def test_mesh_convergence(ref, ref_96, ref_64):

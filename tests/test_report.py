@@ -1,308 +1,654 @@
-"""The summary report, rendered from a small synthetic results set (HTML and PDF)."""
+"""The summary report, rendered (HTML and PDF) from a study shaped like the pipeline's: the
+metrics over time of two schemes x three layouts x four resolutions (+ the relaxed twin) are
+synthetic, everything after them (claims, claim parts, final metrics with steadiness, seed
+summary) is computed by the tables step's own functions, and the figures, strips, animations
+and relaxation files have the real names and shapes."""
 
 from __future__ import annotations
 
 import base64
 import json
+import math
+import re
+import zlib
 from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from sphcore.io import RunData, write_run
-from sphcore.present.formatting import PNG_SIGNATURE, column_label, fmt
-from sphcore.present.render import SECTION_TITLES, gather, render_html, render_report
+from sphcore.post.config import PostConfig
+from sphcore.post.study_tables import final_metrics, seed_summary
+from sphcore.post.verdicts import evaluate_per_scheme
+from sphcore.present import provenance
+from sphcore.present.formatting import PRINT_WIDTH_MM, column_formatter, fmt
+from sphcore.present.names import CAPTIONS, FIGURE_NAMES, FIGURE_SUBJECTS, HEADLINE_NAMES
+from sphcore.present.render import SECTION_TITLES, gather, pdf_document, render_report
+from sphcore.present.report_layout import layout_problems, page_facts
+from sphcore.study import SCHEMA_PATH, validate_config
 
-FIGURES = [
-    "fig1_initial", "fig2_abs_error", "fig3_rel_error", "fig4_v_horizontal_centreline",
-    "fig5_u_vertical_centreline", "fig_history", "fig_convergence", "fig_relaxation",
-    "fig_reference",
-]
-MISSING = {"fig3_rel_error", "fig_convergence"}  # left out on purpose
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMES = ("paper", "tvf")
+DISTS = ("regular", "pseudorandom", "random")
+NS = (20, 40, 60, 80)
+INSTANTS = 10
+T_END = 0.15
 
-CONFIG = {
-    "study": {"distributions": ["regular", "pseudorandom", "random"],
-              "resolutions": [20, 40, 60, 80], "seeds": [1], "jitter": 0.3},
-    "physics": {"length": 1e-3, "lid_speed": 1e-3, "rho0": 1000.0, "eta": 1e-3,
-                "sound_speed": 0.01},
-    "numerics": {"scheme": "paper", "kernel": "cubic_spline", "dt": 2e-5, "steps": 7500,
-                 "snapshot_every": 500, "xsph_eps": 0.3, "wall_r0_factor": 0.5,
-                 "wall_strength": 1e-2, "wall_p1": 12, "wall_p2": 4, "h_factor": 1.0,
-                 "threads": 1},
-    "relaxation": {"cases": ["random_60"], "ke_fraction": 0.01, "max_steps": 20000},
-    "reference": {"n_cells": 64},
-    "postprocessing": {"grid": 41},
-    "report": {"significant_digits": 4},
+
+def study_config(seeds: list[int]) -> dict:
+    """The repository's config.yaml with every default filled in, as the workflow sees it."""
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["study"]["seeds"] = seeds
+    validate_config(config, SCHEMA_PATH)
+    return config
+
+
+# final-state levels per scheme (n >= 40): field error, centreline noise, bias (/U)
+LEVELS = {
+    "paper": {"err": {"regular": 0.040, "pseudorandom": 0.038, "random": 0.044},
+              "noise": {"regular": 6e-4, "pseudorandom": 7e-3, "random": 1.5e-2},
+              "bias": 0.021},
+    "tvf": {"err": {"regular": 0.012, "pseudorandom": 0.010, "random": 0.070},
+            "noise": {"regular": 9e-5, "pseudorandom": 5.5e-3, "random": 1.5e-2},
+            "bias": 0.004},
 }
 
-CLAIMS = pd.DataFrame({
-    "claim_id": ["C1", "C2", "C3", "C4"],
-    "claim": ["regular gives the smallest error at 40² and above",
-              "random is the noisiest", "20² is too coarse",
-              "pre-relaxation does not improve random_60"],
-    "metric": ["rms_abs_error_over_U", "noise_u_vertical_over_U", "rms_abs_error_over_U",
-               "rms_abs_error_over_U"],
-    "values": ["regular=0.0412; random=0.0877", "random=0.0213", "0.1932", "0.0611 vs 0.0633"],
-    "threshold": ["< 1", "> 2x", "> 0.1", "within 10 %"],
-    "verdict": ["reproduced", "reproduced", "not reproduced", "inconclusive"],
-})
+
+def _case_values(scheme: str, dist: str, n: int, relaxed: bool, seed: int) -> dict:
+    lv = LEVELS[scheme]
+    rng = np.random.default_rng(zlib.crc32(f"{scheme}/{dist}/{n}/{relaxed}/{seed}".encode()))
+    jitter = 1.0 + (0.06 * rng.standard_normal() if dist != "regular" else 0.0)
+    err = lv["err"][dist] * (2.5 if n == 20 else 1.0) * jitter
+    if scheme == "paper" and n == 80:
+        err *= 2.4 if dist == "random" else (1.4 if dist == "regular" else 0.93)
+    if scheme == "tvf":
+        err *= (40 / n) ** 0.5 if dist != "random" else 1.0
+    noise = lv["noise"][dist] * (0.6 if relaxed else 1.0) * jitter
+    return {"err": err * (1.05 if relaxed else 1.0), "noise": noise, "bias": lv["bias"] * jitter,
+            "speed": (300.0 if dist == "random" else 6.0) if (scheme, n) == ("paper", 80)
+            else 1.02, "unsteady": (scheme, dist, n) == ("paper", "random", 80)}
 
 
-def _metrics() -> pd.DataFrame:
-    rng = np.random.default_rng(7)
+def make_series(seeds: list[int]) -> pd.DataFrame:
+    """metrics_over_time.csv: every column the fields step writes, ten instants per run."""
     rows = []
-    for dist, scale in (("regular", 1.0), ("pseudorandom", 1.4), ("random", 2.0)):
-        for n in (20, 40, 60, 80):
-            rows.append({"case_id": f"{dist}_{n}", "distribution": dist, "n": n, "seed": 1,
-                         "relaxed": False, "status": "complete",
-                         "base": scale * 2.0 / n})
-    rows.append({"case_id": "random_60_relaxed", "distribution": "random", "n": 60, "seed": 1,
-                 "relaxed": True, "status": "complete", "base": 2.0 * 2.1 / 60})
-    df = pd.DataFrame(rows)
-    b = df.pop("base").to_numpy()
-    k = len(df)
-    df["rms_abs_error_over_U"] = b
-    df["max_abs_error_over_U"] = 3 * b
-    df["rms_rel_error"] = 5 * b
-    df["rms_error_v_horizontal_over_U"] = 0.8 * b
-    df["rms_error_u_vertical_over_U"] = 0.9 * b
-    df["noise_v_horizontal_over_U"] = 0.1 * b + rng.uniform(0, 1e-4, k)
-    df["noise_u_vertical_over_U"] = 0.1 * b + rng.uniform(0, 1e-4, k)
-    df["kinetic_energy_final"] = 1e-13 * (1 - b)
-    df["kinetic_energy_drift"] = rng.uniform(-0.05, 0.05, k)
-    df["max_speed_over_U"] = 1 + 10 * b
-    df["min_distance_over_spacing"] = 0.9 - 5 * b
-    df["wall_seconds"] = df["n"].to_numpy() ** 2 * 0.05
-    df["particle_steps_per_second"] = 7500 * (df["n"] ** 2 + 8 * df["n"]) / df["wall_seconds"]
-    # one diverged run: its (tiny) error must not be marked best
-    df.loc[df["case_id"] == "random_80", ["status", "rms_abs_error_over_U"]] = ["diverged", 1e-9]
-    return df
+    several = len(seeds) > 1
+    for scheme in SCHEMES:
+        for dist in DISTS:
+            for n in NS:
+                for seed in (seeds[:1] if dist == "regular" else seeds):
+                    base = f"{dist}_{n}" + (f"_s{seed}" if several and dist != "regular" else "")
+                    twins = [(base, False)] + ([(f"{base}_relaxed", True)]
+                                               if (dist, n) == ("random", 60) else [])
+                    for case, relaxed in twins:
+                        v = _case_values(scheme, dist, n, relaxed, seed)
+                        for k in range(1, INSTANTS + 1):
+                            t = T_END * k / INSTANTS
+                            spin = 1.0 + 0.6 * math.exp(-t / 0.02)
+                            drift = 1.0 + (0.5 * t / T_END if v["unsteady"] else 0.0)
+                            e = v["err"] * spin * drift
+                            rows.append({
+                                "scheme": scheme, "case_id": case, "distribution": dist,
+                                "n": n, "seed": seed, "relaxed": relaxed,
+                                "start": "relaxed" if relaxed else "layout",
+                                "rms_abs_error_over_U": 1.02 * e, "l1_abs_error_over_U": 0.7 * e,
+                                "max_abs_error_over_U": 1.9 if (scheme, n) == ("paper", 80)
+                                else 12 * e,
+                                "rms_rel_error": 6 * e, "rms_vector_error_over_U": 1.3 * e,
+                                "masked_fraction": 0.0 if dist == "regular" else 0.004,
+                                "v_horizontal_rms_error_over_U": 0.5 * e,
+                                "v_horizontal_noise_over_U": v["noise"] * spin,
+                                "v_horizontal_noise_floor_over_U": 2e-5,
+                                "v_horizontal_band_points": n,
+                                "v_horizontal_noise_params": 14,
+                                "v_horizontal_bias_over_U": v["bias"],
+                                "u_vertical_rms_error_over_U": 0.6 * e,
+                                "u_vertical_noise_over_U": v["noise"] * spin * 1.1,
+                                "u_vertical_noise_floor_over_U": 3e-5,
+                                "u_vertical_band_points": n,
+                                "u_vertical_noise_params": 14,
+                                "u_vertical_bias_over_U": v["bias"],
+                                "profile_rms_error_over_U": 0.55 * e,
+                                "profile_noise_over_U": v["noise"] * spin * 1.05,
+                                "profile_bias_over_U": v["bias"],
+                                "final_kinetic_energy_J_per_m": 2.4e-11,
+                                "final_kinetic_energy_over_KE_lid": 0.049 * drift,
+                                "kinetic_energy_change_last_third": 0.2 if v["unsteady"]
+                                else 0.004,
+                                "kinetic_energy_drift_last10pct": 0.05 if v["unsteady"]
+                                else -0.003,
+                                "kinetic_energy_relstd_last10pct": 0.001,
+                                "max_speed_over_U": v["speed"],
+                                "min_distance_over_spacing": 0.3 if dist == "random" else 0.7,
+                                "history_min_distance_over_spacing": 0.05,
+                                "final_time_s": t, "averaged_states": 1,
+                                "steps_done": 7500 if scheme == "paper" else
+                                {20: 549, 40: 1920, 60: 4320, 80: 7680}[n],
+                                "wall_seconds": 1e-4 * n**2, "particle_steps_per_second": 3e6,
+                                "status": "complete", "instant": k, "time_s": t,
+                                "common_rms_error_over_U": e,
+                                "common_rms_error_no_lid_corners_over_U": 0.8 * e,
+                            })
+    return pd.DataFrame(rows)
 
 
-def _png(path: Path, shape: tuple[float, float]) -> None:
+def make_tables(seeds: list[int], config: dict) -> dict[str, pd.DataFrame]:
+    """What the tables step writes, from the series, with the tables step's functions."""
+    cfg = PostConfig.from_dict(config["postprocessing"])
+    series = make_series(seeds)
+    last = series.sort_values("instant").groupby(["scheme", "case_id"]).tail(1)
+    metrics = last.drop(columns=["instant", "time_s", "common_rms_error_over_U",
+                                 "common_rms_error_no_lid_corners_over_U"])
+    metrics = final_metrics(metrics, series, cfg).assign(common_mask_share=0.93)
+    claims, parts, over_time = evaluate_per_scheme(series, cfg)
+    return {"metrics": metrics, "metrics_over_time": series, "claims": claims,
+            "claim_parts": parts, "claims_over_time": over_time,
+            "metrics_summary": seed_summary(metrics)}
+
+
+FIGURE_SHAPES = {"fig1_initial": (4.6, 5.9), "fig2_abs_error": (5.1, 5.9),
+                 "fig3_rel_error": (5.1, 5.9), "fig_history": (5.9, 2.2),
+                 "fig_convergence": (5.9, 2.2), "fig_reference": (3.1, 2.6)}
+
+
+def _png(path: Path, shape: tuple[float, float], title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=shape, dpi=60)
-    x = np.linspace(0, 1, 50)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=shape, dpi=50)
+    x = np.linspace(0, 1, 30)
     ax.plot(x, np.sin(6 * x))
     ax.set_xlabel("x / L")
     ax.set_ylabel("v / U")
-    ax.set_title(path.stem)
+    ax.set_title(title)
     fig.savefig(path)
     plt.close(fig)
 
 
-def _relax_file(path: Path) -> None:
+def _gif(path: Path) -> None:
+    from PIL import Image
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frames = [Image.new("P", (40, 40), c) for c in (1, 2)]
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=250, loop=0)
+
+
+def _relax_file(path: Path, scheme: str) -> None:
     steps = 40
     t = np.arange(1, steps + 1) * 2e-5
     ke = 1e-12 * t / t[5] * np.exp(-t / t[5])
     data = RunData(
-        attrs={"case_id": "random_60_relaxed", "steps_done": steps, "status": "complete",
-               "message": "", "relax_stop_reason": "ke_fraction", "ke_peak": float(ke.max()),
-               "ke_final": float(ke[-1]), "params": json.dumps({"dt": 2e-5})},
+        attrs={"case_id": "random_60_relaxed", "scheme": scheme, "steps_done": steps,
+               "relax_steps": steps, "status": "complete", "message": "",
+               "relax_stop_reason": "ke_fraction", "ke_fraction": 1e-6, "spacing": 1e-3 / 60,
+               "sphcore_version": "0.1.0", "source_hash": "0123456789abcdef",
+               "solver_hash": "fedcba9876543210", "created": "2026-12-15T09:05:07+00:00",
+               "wall_seconds": 3.2, "params": json.dumps({"dt": 2e-5, "lid_speed": 1e-3})},
         initial_x=np.zeros((4, 2)), initial_v=np.zeros((4, 2)),
         walls_x=np.zeros((2, 2)), walls_v=np.zeros((2, 2)),
         final={"x": np.zeros((4, 2)), "v": np.zeros((4, 2))},
-        history={"time": t, "kinetic_energy": ke, "max_speed": np.sqrt(ke) * 1e3},
+        history={"time": t, "kinetic_energy": ke, "max_speed": np.sqrt(ke) * 1e3,
+                 "min_distance": np.full(steps, 0.5e-3 / 60)},
     )
+    path.parent.mkdir(parents=True, exist_ok=True)
     write_run(path, data)
 
 
-@pytest.fixture(scope="module")
-def results(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    root = tmp_path_factory.mktemp("study")
-    tables = root / "results" / "tables"
-    figs = root / "results" / "figures"
-    tables.mkdir(parents=True)
-    figs.mkdir(parents=True)
-    metrics = _metrics()
-    metrics.to_csv(tables / "metrics.csv", index=False)
-    CLAIMS.to_csv(tables / "claims.csv", index=False)
-    for name in FIGURES:
-        if name not in MISSING:
-            # the grid figure is tall, like the paper's 4 x 3 panels
-            _png(figs / f"{name}.png", (6, 8) if name == "fig1_initial" else (6, 3.5))
+def build_study(root: Path, seeds: list[int], *, pdf: bool = True,
+                missing: tuple[str, ...] = ()) -> dict:
+    """Write a study's results under ``root`` and render its report."""
+    config = study_config(seeds)
+    tables = make_tables(seeds, config)
+    out = root / "results" / "tables"
+    out.mkdir(parents=True)
+    for name, df in tables.items():
+        df.to_csv(out / f"{name}.csv", index=False)
+    figs: dict[str, Path] = {}
+    for scheme in SCHEMES:
+        for name in (*FIGURE_NAMES, "particles_strip"):
+            path = root / "results" / "figures" / scheme / f"{name}.png"
+            if f"{scheme}/{name}" not in missing:
+                _png(path, FIGURE_SHAPES.get(name, (4.8, 4.7)), f"{scheme} {name}")
+            figs[f"{scheme}/{name}"] = path
+    for name in (*HEADLINE_NAMES, "fig_layout_quality"):
+        path = root / "results" / "figures" / f"{name}.png"
+        _png(path, (4.8, 4.7), name)
+        figs[name] = path
+    gifs = []
+    for scheme in SCHEMES:
+        for dist in DISTS:
+            case = f"{dist}_60" + (f"_s{seeds[0]}" if len(seeds) > 1 and dist != "regular"
+                                   else "")
+            gifs.append(root / "results" / "animations" / scheme / f"{case}.gif")
+            _gif(gifs[-1])
+    relax = []
+    for scheme in SCHEMES:
+        case = "random_60" + (f"_s{seeds[0]}" if len(seeds) > 1 else "") + "_relaxed"
+        relax.append(root / "results" / "runs" / scheme / case / "relax.h5")
+        _relax_file(relax[-1], scheme)
     ref = root / "results" / "reference" / "summary.json"
     ref.parent.mkdir(parents=True)
     ref.write_text(json.dumps({
-        "psi_min": -0.100076, "vortex_x_over_L": 0.5, "vortex_y_over_L": 0.76472,
-        "u_min": -0.2067, "u_min_y_over_L": 0.5318, "v_max": 0.1836, "v_max_x_over_L": 0.2113,
-        "v_min": -0.1836, "v_min_x_over_L": 0.7887, "mesh": "64x64 graded, P2/P1",
-        "solve_seconds": 3.21, "corner_eddy_psi": 2.2e-6, "residual": 1e-14}))
-    relax = root / "results" / "runs" / "random_60_relaxed" / "relax.h5"
-    _relax_file(relax)
-    bench = root / "benchmarks" / "simulate"
+        "psi_min": -0.100076, "vortex_x_over_L": 0.5, "vortex_y_over_L": 0.76503,
+        "u_min": -0.2078, "u_min_y_over_L": 0.5357, "v_max": 0.1844, "v_max_x_over_L": 0.2094,
+        "v_min": -0.1844, "v_min_x_over_L": 0.7906, "corner_eddy_psi": 2.2e-6,
+        "mesh": "graded 128x128 rectangles -> 65536 P2/P1 triangles", "re": None,
+        "solve_seconds": 9.7, "residual": 8.5e-16}))
+    bench = root / "benchmarks" / "simulate" / "paper"
     bench.mkdir(parents=True)
     for k, secs in enumerate((12.5, 30.25)):
-        pd.DataFrame({"s": [secs], "h:m:s": ["0:00:12"], "max_rss": [100.0]}).to_csv(
-            bench / f"case{k}.tsv", sep="\t", index=False)
-    out = root / "results" / "report"
+        pd.DataFrame({"s": [secs], "max_rss": [100.0]}).to_csv(bench / f"case{k}.tsv",
+                                                                sep="\t", index=False)
+    report = root / "results" / "report"
     context = render_report(
-        tables / "metrics.csv", tables / "claims.csv",
-        {name: figs / f"{name}.png" for name in FIGURES}, ref,
-        out / "summary.html", out / "summary.pdf", config=CONFIG,
-        relax_files=[relax], benchmarks_dir=root / "benchmarks", repo_dir=root,
-    )
-    return {"root": root, "out": out, "metrics": metrics, "context": context}
+        out / "metrics.csv", out / "claims.csv", figs, ref, report / "summary.html",
+        report / "summary.pdf" if pdf else None, config=config,
+        metrics_summary=out / "metrics_summary.csv" if len(seeds) > 1 else None,
+        claim_parts=out / "claim_parts.csv", metrics_over_time=out / "metrics_over_time.csv",
+        animations=gifs, relax_files=relax, config_files=[ROOT / "config.yaml"],
+        benchmarks_dir=root / "benchmarks", repo_dir=root)
+    return {"root": root, "out": report, "context": context, "tables": tables,
+            "config": config, "html": (report / "summary.html").read_text(encoding="utf-8")}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    return build_study(tmp_path_factory.mktemp("one_seed"), [1],
+                       missing=("tvf/fig3_rel_error",))
+
+
+@pytest.fixture(scope="module")
+def seeds3(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    return build_study(tmp_path_factory.mktemp("three_seeds"), [1, 2, 3])
 
 
 class _Collector(HTMLParser):
-    """Images and table cells (text per row, class per cell) of an HTML page."""
+    """Images, table cells (text and class per cell, row by row) and captions of a page."""
 
     def __init__(self) -> None:
         super().__init__()
         self.imgs: list[str] = []
         self.tables: list[dict] = []
+        self.captions: list[str] = []
         self._cell: list[str] | None = None
+        self._cap: list[str] | None = None
         self._cls = ""
+        self._depth = 0
 
     def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
         a = dict(attrs)
+        cls = a.get("class") or ""
         if tag == "img":
             self.imgs.append(a.get("src") or "")
         elif tag == "table":
-            self.tables.append({"cls": a.get("class") or "", "rows": []})
+            self.tables.append({"cls": cls.split(), "rows": []})
         elif tag == "tr" and self.tables:
             self.tables[-1]["rows"].append([])
         elif tag in ("td", "th"):
-            self._cell, self._cls = [], a.get("class") or ""
+            self._cell, self._cls = [], cls
+        elif (tag == "figcaption" and "panel-label" not in cls) or (
+                tag == "p" and "figure-caption" in cls):
+            self._cap = []
 
     def handle_endtag(self, tag: str) -> None:
         if tag in ("td", "th") and self._cell is not None:
             self.tables[-1]["rows"][-1].append(("".join(self._cell).strip(), self._cls))
             self._cell = None
+        elif tag in ("figcaption", "p") and self._cap is not None:
+            self.captions.append(" ".join("".join(self._cap).split()))
+            self._cap = None
 
     def handle_data(self, data: str) -> None:
         if self._cell is not None:
             self._cell.append(data)
+        if self._cap is not None:
+            self._cap.append(data)
 
 
-def _parse(results: dict) -> tuple[str, _Collector]:
-    text = (results["out"] / "summary.html").read_text(encoding="utf-8")
+def _parse(study: dict) -> _Collector:
     parser = _Collector()
-    parser.feed(text)
+    parser.feed(study["html"])
     parser.close()
-    return text, parser
+    return parser
 
 
-def test_html_is_self_contained(results: dict) -> None:
-    text, parser = _parse(results)
-    assert text.lstrip().startswith("<!DOCTYPE html>")
-    assert parser.imgs, "no figures embedded"
-    assert len(parser.imgs) == len(FIGURES) - len(MISSING)
-    for src in parser.imgs:
-        assert src.startswith("data:image/png;base64,")
-        assert base64.b64decode(src.split(",", 1)[1]).startswith(PNG_SIGNATURE)
-    # nothing is fetched from elsewhere: no external stylesheets, scripts or images
-    assert "<link" not in text and "<script" not in text and "http://" not in text
-    assert "@media print" in text and "A4" in text
+def _tables(parser: _Collector, cls: str) -> list[dict]:
+    return [t for t in parser.tables if cls in t["cls"]]
 
 
-def test_missing_figures_are_noted(results: dict) -> None:
-    text, _ = _parse(results)
-    for name in MISSING:
-        assert f"{name}.png was not produced" in text
-    assert any("fig3_rel_error" in n for n in results["context"]["notes"])
-
-
-def test_claims_table(results: dict) -> None:
-    _, parser = _parse(results)
-    claims = next(t for t in parser.tables if t["cls"] == "claims")
-    body = claims["rows"][1:]
-    assert len(body) == len(CLAIMS)
-    for row, (_, expected) in zip(body, CLAIMS.iterrows(), strict=True):
-        texts = [c[0] for c in row]
-        assert texts[0] == expected["claim_id"]
-        assert texts[3] == expected["values"]
-        assert texts[-1] == expected["verdict"]
-    assert "2 reproduced, 1 not reproduced, 1 inconclusive" in results["context"]["claims"][
-        "sentence"]
-
-
-def test_metrics_table(results: dict) -> None:
-    _, parser = _parse(results)
-    metrics = results["metrics"]
-    table = next(t for t in parser.tables if t["cls"] == "metrics")
-    header = [c[0] for c in table["rows"][0]]
-    body = table["rows"][1:]
-    assert len(body) == len(metrics)
-    col = header.index(column_label("rms_abs_error_over_U"))
-    speed = header.index(column_label("max_speed_over_U"))
-    for row, (_, expected) in zip(body, metrics.iterrows(), strict=True):
-        assert row[0][0] == expected["case_id"]
-        assert row[col][0] == fmt(expected["rms_abs_error_over_U"])
-    # the best error among completed runs is regular_80, not the diverged random_80
-    best = [row[0][0] for row in body if "best" in row[col][1]]
-    assert best == ["regular_80"]
-    assert not any("best" in row[speed][1] for row in body)  # unranked column
-
-
-def test_timestep_and_reference_numbers(results: dict) -> None:
-    ctx = results["context"]
-    rows = ctx["timestep"]["table"]["rows"]
-    assert [r[0]["text"] for r in rows] == ["20", "40", "60", "80"]
-    # viscous limit at n = 80: 0.125 h^2 / nu = 0.125 (1.25e-5)^2 / 1e-6 = 1.953e-5 s
-    assert rows[-1][3]["text"] == "1.953e-5"
-    assert "bad" in rows[-1][4]["cls"]  # dt = 2e-5 exceeds it
-    ref = ctx["reference"]["table"]["rows"]
-    assert ref[0][1]["text"] == "-0.10008" and ref[0][2]["text"] == "-0.10008"
-    assert ctx["performance"]["bench"]["total"] == pytest.approx(42.75)
-
-
-def test_relaxation_section(results: dict) -> None:
-    relax = results["context"]["relaxation"]
-    (run,) = relax["runs"]
-    assert run["case"] == "random_60_relaxed" and not run["error"]
-    keys = [r[0]["text"] for r in run["table"]["rows"]]
-    assert "relax_stop_reason" in keys and "final / peak" in keys
-    effect_cases = {r[1]["text"] for r in relax["effect"]["rows"]}
-    assert effect_cases == {"random_60"}
-
-
-def test_pdf(results: dict) -> None:
+def _pdf_pages(study: dict) -> list[str]:
     from pypdf import PdfReader
 
-    pdf = PdfReader(results["out"] / "summary.pdf")
-    assert 8 <= len(pdf.pages) <= 30
-    text = " ".join(page.extract_text() for page in pdf.pages)
-    text = " ".join(text.split())
+    reader = PdfReader(study["out"] / "summary.pdf")
+    return [" ".join((p.extract_text() or "").split()) for p in reader.pages]
+
+
+# ------------------------------------------------------------------------------ HTML
+def test_html_is_self_contained(study: dict) -> None:
+    text = study["html"]
+    parser = _parse(study)
+    assert text.lstrip().startswith("<!DOCTYPE html>")
+    pngs = [s for s in parser.imgs if s.startswith("data:image/png;base64,")]
+    gifs = [s for s in parser.imgs if s.startswith("data:image/gif;base64,")]
+    assert len(pngs) + len(gifs) == len(parser.imgs)
+    assert len(gifs) == 6  # three layouts at 60^2 per scheme
+    assert 'id="strip-paper"' not in text  # the frame strips are the PDF's
+    for src in pngs:
+        assert base64.b64decode(src.split(",", 1)[1]).startswith(b"\x89PNG")
+    assert "<link" not in text and "<script" not in text and "http://" not in text
+    # no scroll boxes: every table fits the text width instead
+    assert "overflow-x" not in text and 'class="scroll"' not in text
+    assert study["context"]["html_bytes"] == len(text.encode())
+
+
+def test_missing_figure_is_noted(study: dict) -> None:
+    assert "tvf/fig3_rel_error.png was not produced" in study["html"]
+    assert any("tvf/fig3_rel_error" in n for n in study["context"]["notes"])
+
+
+def test_verdict_matrix_is_claims_by_schemes(study: dict) -> None:
+    claims = study["tables"]["claims"]
+    (matrix,) = _tables(_parse(study), "verdicts")
+    header, body = matrix["rows"][0], matrix["rows"][1:]
+    assert len(header) == 1 + len(SCHEMES)
+    for s, h in zip(SCHEMES, header[1:], strict=True):
+        assert h[0].startswith(s)
+    assert len(body) == claims["claim_id"].nunique() == 6
+    for row, cid in zip(body, sorted(claims["claim_id"].unique()), strict=True):
+        assert row[0][0].startswith(str(cid))
+        for s, cell in zip(SCHEMES, row[1:], strict=True):
+            r = claims[(claims["scheme"] == s) & (claims["claim_id"] == cid)].iloc[0]
+            assert cell[0].startswith(r["verdict"])
+            assert r["holds_at"] in cell[0]
+            assert "one seed" in cell[0]
+            assert "without 80²" in cell[0]
+
+
+def test_verdicts_without_80(study: dict) -> None:
+    series = study["tables"]["metrics_over_time"]
+    cfg = PostConfig.from_dict(study["config"]["postprocessing"])
+    expected, _, _ = evaluate_per_scheme(series[series["n"] != 80].reset_index(drop=True), cfg)
+    matrix = study["context"]["answer"]["matrix"]
+    for row in matrix:
+        for s, cell in zip(SCHEMES, row["cells"], strict=True):
+            v = expected[(expected["scheme"] == s) & (expected["claim_id"] == row["id"])]
+            text = v["verdict"].iloc[0]
+            if row["id"] == 4:  # needs 80^2
+                text = "cannot be judged"
+            assert f"without 80²: {text}" in cell["lines"]
+
+
+def test_answer_sentences_per_scheme(study: dict) -> None:
+    answer = study["context"]["answer"]
+    assert [s["scheme"] for s in answer["schemes"]] == list(SCHEMES)
+    for s in answer["schemes"]:
+        assert 3 <= len(s["sentences"]) <= 4
+        text = " ".join(s["sentences"])
+        assert "noise" in text and "field error" in text
+    paper = " ".join(answer["schemes"][0]["sentences"])
+    # the artefacts of the paper's 80^2 runs are said on page 1, with the claims they touch
+    assert "1.02× the viscous limit" in paper
+    assert "random_80 is not steady" in paper
+    assert "claims 4" in paper.lower() or "claim 4" in paper.lower()
+    assert answer["schemes"][0]["affected"]  # claims resting on the doubtful runs
+    tvf = " ".join(answer["schemes"][1]["sentences"])
+    assert "No artefacts" in tvf and "not steady" not in tvf
+
+
+def test_claims_page(study: dict) -> None:
+    (detail,) = _tables(_parse(study), "claims-detail")
+    body = detail["rows"][1:]
+    assert len(body) == 6 * len(SCHEMES)
+    text = " ".join(c[0] for row in body for c in row)
+    assert "✓" in text and "RE" in text
+
+
+def test_metrics_tables_split_and_marked(study: dict) -> None:
+    parser = _parse(study)
+    metrics = [t for t in parser.tables if "metrics" in t["cls"]]
+    headers = [" ".join(c[0] for c in t["rows"][0]) for t in metrics]
+    assert any("RMS, common mask" in h for h in headers)
+    assert any("centreline noise" in h for h in headers)
+    assert any("max speed" in h for h in headers)
+    cfg = study["context"]["post"]
+    for name in ("errors", "noise", "health"):
+        for t in study["context"]["tables"][name]["tables"]:
+            header = t["header"]
+            # one seed, all complete, fit parameters: columns that never vary are not shown
+            assert "seed" not in header and "status" not in header and "runs" not in header
+            assert not any("params" in h or "band points" in h for h in header)
+            rows = [r for r in t["rows"] if isinstance(r, list)]
+            for j in range(2, len(header)):
+                cells = [r[j] for r in rows if r[j]["text"] not in ("–", "yes", "no")]
+                sci = {("e" in c["text"]) for c in cells}
+                assert len(sci) <= 1, f"{header[j]}: two notations"
+                marked = [(r[0]["text"], r[1]["text"]) for r in rows if "best" in r[j]["cls"]]
+                if name == "health":
+                    assert not marked
+                for layout, n in marked:
+                    assert int(n.rstrip("²")) >= cfg["claim_min_n"]
+                    assert "relaxed" not in layout
+    errors = study["context"]["tables"]["errors"]["tables"][0]
+    col = errors["header"].index("RMS, common mask /U")
+    marks = [r for r in errors["rows"] if isinstance(r, list) and "best" in r[col]["cls"]]
+    assert len(marks) == len(SCHEMES)  # one best value per scheme
+
+
+def test_noise_definition_box_and_masks(study: dict) -> None:
+    html = study["html"]
+    first = html.index('id="noise-definition"')
+    assert first < html.index('class="metrics')  # the box comes before any metrics table
+    box = html[first:html.index("</div>", first)]
+    assert "residual" in box and "Legendre" in box and "√" in box
+    for term in ("Shepard-sum mask", "common mask", "relative-error mask", "rel_floor",
+                 "kernel_sum_min"):
+        assert term in html
+
+
+def test_config_printed_once(study: dict) -> None:
+    html = study["html"]
+    assert html.count("kernel_sum_min: 0.5") == 1
+    assert html.count("claim_average_last: 3") == 1
+
+
+def test_relaxation_table_has_ids_once(study: dict) -> None:
+    relax = study["context"]["relaxation"]["runs"]
+    assert relax["header"][1:] == ["paper/random_60_relaxed", "tvf/random_60_relaxed"]
+    for row in relax["rows"]:
+        assert "random_60" not in row[0]["text"]
+    effect = study["context"]["relaxation"]["effect"]
+    assert effect["subject"] == "random_60"
+    assert all(isinstance(r, dict) or "random_60" not in r[0]["text"]
+               for r in effect["table"]["rows"])
+
+
+def test_timestep_table_flags_paper_80(study: dict) -> None:
+    rows = study["context"]["timestep"]["table"]["rows"]
+    paper_80 = next(r for r in rows[1:5] if r[0]["text"] == "80²")
+    assert paper_80[6]["text"].startswith("1.02") and "bad" in paper_80[6]["cls"]
+    ratios = study["context"]["timestep"]["viscous_ratio"]
+    assert ratios["paper"][80] == pytest.approx(2e-5 / (0.125 * (1e-3 / 80) ** 2 / 1e-6))
+
+
+def test_doubtful_runs_flagged(study: dict) -> None:
+    doubts = {d["scheme"]: d for d in study["context"]["doubts"]["schemes"]}
+    assert doubts["paper"]["unsteady"] == ["random_80"]
+    assert doubts["tvf"]["unsteady"] == []
+    cells = {row["id"]: row["cells"][0] for row in study["context"]["answer"]["matrix"]}
+    assert cells[4]["doubtful"] and not cells[3]["doubtful"] and not cells[5]["doubtful"]
+
+
+def test_reference_states_stokes_against_navier_stokes(study: dict) -> None:
+    ref = study["context"]["reference"]
+    assert ref["kind"] == "Stokes"
+    assert "2e-3 U" in ref["ns_text"]
+
+
+def test_why_the_error_stops_falling(study: dict) -> None:
+    rows = study["context"]["bias"]["table"]["rows"]
+    assert [r["group"] for r in rows if isinstance(r, dict)] == [
+        "paper scheme, regular lattice", "tvf scheme, regular lattice"]
+    assert [r[0]["text"] for r in rows[1:4]] == ["40²", "60²", "80²"]
+    assert "mostly bias" in " ".join(study["context"]["answer"]["schemes"][0]["sentences"])
+
+
+def test_captions_name_what_is_on_the_figures(study: dict) -> None:
+    for name, words in FIGURE_SUBJECTS.items():
+        caption = CAPTIONS[name].lower()
+        for word in words:
+            assert word.lower() in caption, f"{name}: caption does not say {word!r}"
+    assert set(FIGURE_SUBJECTS) >= set(FIGURE_NAMES) | set(HEADLINE_NAMES)
+    # in the report: each figure's caption is printed with it
+    captions = _parse(study).captions
+    for name in (*FIGURE_NAMES, *HEADLINE_NAMES, "particles_strip", "fig_layout_quality"):
+        words = FIGURE_SUBJECTS[name]
+        assert any(all(w.lower() in c.lower() for w in words) for c in captions), name
+
+
+def test_one_seed_captions_say_single_realisation(study: dict, seeds3: dict) -> None:
+    one = next(f for f in study["context"]["figures"]["headline"] if f["name"] == "fig_schemes")
+    assert "single realisation" in one["caption"]
+    three = next(f for f in seeds3["context"]["figures"]["headline"]
+                 if f["name"] == "fig_schemes")
+    assert "Error bars" in three["caption"] and "3 seeds" in three["caption"]
+    assert "single realisation" not in three["caption"]
+
+
+def test_provenance_never_says_unknown(study: dict, tmp_path: Path,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    prov = study["context"]["provenance"]
+    texts = [c["text"] for row in prov["table"]["rows"] for c in row]
+    assert not any("unknown" in t.lower() for t in texts)
+    assert "unknown" not in study["html"].lower()
+    # outside git: the sphcore version and source hash identify the code
+    monkeypatch.setattr(provenance, "PACKAGE_ROOT", tmp_path)
+    outside = provenance.provenance_section({}, [], tmp_path)
+    texts = [c["text"] for row in outside["table"]["rows"] for c in row]
+    assert not any("unknown" in t.lower() for t in texts)
+    assert not outside["in_git"]
+    assert outside["source_hash"] in outside["identity"]
+    assert provenance.__version__ in outside["identity"]
+
+
+def test_several_seeds_show_intervals(seeds3: dict) -> None:
+    ctx = seeds3["context"]
+    assert not ctx["answer"]["one_seed"]
+    t = ctx["tables"]["errors"]["tables"][0]
+    assert "runs" in t["header"]
+    rows = [r for r in t["rows"] if isinstance(r, list)]
+    col = t["header"].index("RMS, common mask /U")
+    random_40 = next(r for r in rows if r[0]["text"] == "random" and r[1]["text"] == "40²")
+    assert " ± " in random_40[col]["text"]
+    regular = next(r for r in rows if r[0]["text"] == "regular")
+    assert " ± " not in regular[col]["text"]  # one run: no interval
+    cells = [c for row in ctx["answer"]["matrix"] for c in row["cells"]]
+    assert all("3 seeds" in " ".join(c["lines"]) for c in cells)
+    assert "rests on one seed" not in seeds3["html"]
+
+
+# ------------------------------------------------------------------------------ PDF
+def test_pdf_sections_and_page_one(study: dict) -> None:
+    pages = _pdf_pages(study)
+    text = " ".join(pages)
     for title in SECTION_TITLES.values():
         assert title in text
-    for verdict in ("reproduced", "not reproduced", "inconclusive"):
-        assert verdict in text
-    landscape = [p for p in pdf.pages if float(p.mediabox.width) > float(p.mediabox.height)]
-    assert landscape, "the metrics section should be on a landscape page"
+    assert "one seed" in pages[0]
+    assert "seed spread" not in text
+    assert "Under the paper's solver" in pages[0] and "transport-velocity" in pages[0]
+    # the whole claims table is on page 2
+    assert SECTION_TITLES["claims"] in pages[1]
+    assert SECTION_TITLES["headline"] not in pages[1]
 
 
-def test_several_seeds_show_mean_and_std(tmp_path: Path) -> None:
-    from sphcore.post.metrics import metrics_summary
+def test_pdf_of_three_seeds_says_seeds_on_page_one(seeds3: dict) -> None:
+    pages = _pdf_pages(seeds3)
+    assert "3 seeds" in pages[0] and "one seed" not in pages[0]
+    # mean ± interval makes the cells wide: the tables are split, none sticks out
+    assert layout_problems(seeds3["context"]["layout"]) == []
 
-    metrics = _metrics()
-    metrics = metrics[metrics["n"] == 40]
-    two = pd.concat([metrics, metrics.assign(seed=2, case_id=metrics["case_id"] + "_s2",
-                                             rms_abs_error_over_U=metrics[
-                                                 "rms_abs_error_over_U"] * 1.5)])
-    two.to_csv(tmp_path / "metrics.csv", index=False)
-    # the summary table of the tables step (mean and sample std over seeds) is what is shown
-    metrics_summary(two).to_csv(tmp_path / "metrics_summary.csv", index=False)
-    ctx = gather(tmp_path / "metrics.csv", None, {}, None, config={}, repo_dir=None,
-                 metrics_summary=tmp_path / "metrics_summary.csv")
-    seeds = ctx["seeds"]["table"]
-    col = seeds["header"].index(column_label("rms_abs_error_over_U"))
-    reg = next(r for r in seeds["rows"] if r[0]["text"] == "regular")
-    mean = 0.05 * 1.25
-    assert reg[col]["text"].startswith(fmt(mean) + " ± ")
-    # one seed, or no summary table: no seed section
-    assert gather(tmp_path / "metrics.csv", None, {}, None, config={}, repo_dir=None)[
-        "seeds"] is None
-    html = render_html(ctx)  # renders with no figures, claims, reference or config
-    assert "Mean ± standard deviation over seeds" in html
-    assert "is missing" in html or "No claims table" in html
+
+@pytest.fixture(scope="module")
+def layout(study: dict) -> list:
+    return study["context"]["layout"]
+
+
+def test_no_page_but_the_last_nearly_empty(study: dict, layout: list) -> None:
+    from pypdf import PdfReader
+
+    reader = PdfReader(study["out"] / "summary.pdf")
+    assert len(reader.pages) == len(layout)
+    for page, facts in zip(reader.pages[:-1], layout[:-1], strict=True):
+        chars = len((page.extract_text() or "").strip())
+        assert chars > 300 or len(page.images) > 0, f"page {facts.number}: {chars} characters"
+        assert facts.fill > 0.3, f"page {facts.number} is {facts.fill:.0%} filled"
+    assert not [p for p in layout_problems(layout) if "nearly empty" in p]
+
+
+def test_no_table_wider_than_the_text_block(layout: list) -> None:
+    tables = [t for f in layout for t in f.tables]
+    assert len(tables) > 8
+    assert not [o for f in layout for o in f.overflow]
+    assert PRINT_WIDTH_MM == pytest.approx(210 - 2 * 14)  # summary.css: 14 mm side margins
+
+
+def test_the_width_check_catches_a_wide_table() -> None:
+    cells = "".join(f"<td>{'x' * 30}</td>" for _ in range(12))
+    doc = pdf_document(f"<html><head><style>@page {{ size: A4; margin: 14mm }}</style></head>"
+                       f"<body><table><tr>{cells}</tr></table><p>{'text ' * 400}</p></body>"
+                       "</html>")
+    facts = page_facts(doc)
+    assert facts[0].overflow
+    assert any("wider than the text block" in p for p in layout_problems(facts))
+
+
+def test_no_text_below_7pt(layout: list) -> None:
+    assert min(f.min_font_pt for f in layout) >= 7.0 - 1e-6
+    css = (ROOT / "workflow" / "report" / "summary.css").read_text()
+    for size in re.findall(r"font-size:\s*([\d.]+)pt", css):
+        assert float(size) >= 7.0
+    for size in re.findall(r"font-size:\s*([\d.]+)px", css):
+        assert float(size) >= 7.0 * 96 / 72
+
+
+def test_claims_on_one_page(layout: list) -> None:
+    pages = [f.number for f in layout if "table.claims-detail" in f.tables]
+    assert pages == [2]
+
+
+def test_pdf_shows_strips_not_animations(study: dict) -> None:
+    from pypdf import PdfReader
+
+    reader = PdfReader(study["out"] / "summary.pdf")
+    headline = next(k for k, p in enumerate(reader.pages)
+                    if SECTION_TITLES["headline"] in (p.extract_text() or ""))
+    images = sum(len(reader.pages[k].images) for k in range(headline, headline + 3))
+    assert images >= 4  # two headline figures and the two schemes' strips
+
+
+# ------------------------------------------------------------------------------ parts
+def test_gather_tolerates_missing_inputs(tmp_path: Path) -> None:
+    config = study_config([1])
+    tables = make_tables([1], config)
+    tables["metrics"].to_csv(tmp_path / "metrics.csv", index=False)
+    ctx = gather(tmp_path / "metrics.csv", None, {}, None, config=config, repo_dir=None)
+    assert any("claims" in n for n in ctx["notes"])
+    assert ctx["answer"]["matrix"] == []
+    assert any("80²" in n for n in ctx["notes"])  # no series: no verdicts without 80^2
+
+
+def test_column_formatter_one_notation() -> None:
+    f = column_formatter([0.0081, 0.13, 0.041], 3)
+    assert [f(x) for x in (0.0081, 0.13)] == ["0.00810", "0.13000"]
+    g = column_formatter([1.2e-5, 0.3], 3)
+    assert g(1.2e-5) == "1.20e-5" and g(0.3) == "3.00e-1"
+    assert column_formatter([20, 40])(40) == "40"
+    assert f(float("nan")) == "–"
 
 
 def test_fmt() -> None:
@@ -312,3 +658,12 @@ def test_fmt() -> None:
     assert fmt(float("nan")) == "–"
     assert fmt(12) == "12"
     assert fmt(2.5e7) == "2.5e7"
+
+
+def test_report_rule_inputs() -> None:
+    """The rule hands the report the claim parts, the series, strips and animations."""
+    text = (ROOT / "workflow" / "rules" / "report.smk").read_text()
+    for name in ("claim_parts=", "series=", "strips=", "animations=", "headline="):
+        assert name in text
+    script = (ROOT / "workflow" / "scripts" / "report.py").read_text()
+    assert "metrics_over_time=" in script and "animations=" in script

@@ -22,8 +22,10 @@ _PUBLIC = {
     "metrics": ("case_history_curve", "case_metrics", "history_curve", "kinetic_energy_window",
                 "loglog_slope", "metrics_summary", "min_pair_distance", "read_metrics",
                 "sort_cases"),
-    "claims": ("CLAIMS", "ERROR_METRIC", "NOISE_METRIC", "evaluate_claims",
-               "evaluate_claims_per_scheme"),
+    "verdicts": ("CLAIMS", "ERROR_MEASURES", "NOISE", "PRIMARY_ERROR", "evaluate",
+                 "evaluate_per_scheme"),
+    "statistics": ("Interval", "mean_interval", "ratio_interval", "wilson_interval"),
+    "study_tables": ("build_tables", "seed_summary"),
     "tables": ("profile_frame", "read_profiles", "write_csv", "write_json"),
 }
 _MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}

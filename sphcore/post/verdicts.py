@@ -148,13 +148,16 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
                        cfg.claim_worse_ratio)
         hi, lo = sample.divergence(d, 80), sample.divergence(d, 60)
         if hi.value > 0 and (not math.isfinite(lo.value) or hi.value > lo.value):
+            # a divergence is the lowest quality: for the comparison below its ratio is +inf
+            ratio = part.ratio if math.isfinite(part.ratio.value) else \
+                Interval(math.inf, math.nan, math.nan, 0)
             part = Part(f"{d} 80²/60² (80² diverged in {hi.value:.0%} of runs)", measure,
-                        part.ratio, part.threshold, YES)
+                        ratio, part.threshold, YES)
         parts.append(part)
     ratios = {p.label.split()[0]: p.ratio.value for p in parts}
     if "random" in ratios and len(ratios) > 1:
         others = [v for k, v in ratios.items() if k != "random"]
-        top = math.isfinite(ratios["random"]) and all(ratios["random"] > v for v in others)
+        top = not math.isnan(ratios["random"]) and all(ratios["random"] > v for v in others)
         parts.append(Part("random's ratio the largest", measure,
                           Interval(ratios["random"], math.nan, math.nan, 1),
                           max(others), YES if top else NO))

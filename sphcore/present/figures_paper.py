@@ -72,8 +72,9 @@ def fig_error_field(fields: Mapping[Key, tuple[np.ndarray, np.ndarray]], kind: s
     """Figures 2 (kind "abs") and 3 (kind "rel"): error maps on one shared colour scale.
 
     ``fields[(distribution, n)] = (grid (G,), values (G, G) [iy, ix])``, NaN where masked.
-    The scale runs from 0 to ``vmax`` (default: the largest value for "abs", the 99th
-    percentile over all panels for "rel", whose values blow up near |u_ref| = floor).
+    The scale runs from 0 to ``vmax`` (default: the 99th percentile over all panels, so that
+    a few hot spots, e.g. the 80² lid corners of the paper scheme at 2 U, do not make the
+    other panels one colour; values above it show the top colour and the bar an arrow).
     """
     label = {"abs": r"$|\,|u_{SPH}| - |u_{ref}|\,| / U$",
              "rel": r"$|\,|u_{SPH}| - |u_{ref}|\,| / |u_{ref}|$"}[kind]
@@ -83,7 +84,7 @@ def fig_error_field(fields: Mapping[Key, tuple[np.ndarray, np.ndarray]], kind: s
         if allv.size == 0:
             vmax = 1.0
         else:
-            vmax = float(allv.max() if kind == "abs" else np.percentile(allv, 99))
+            vmax = float(np.percentile(allv, 99))
     norm = Normalize(vmin=0.0, vmax=vmax if vmax > 0 else 1.0)
     fig, axes = _grid_figure(len(resolutions), len(distributions), extra_right=0.8)
     mappable = None

@@ -6,7 +6,7 @@ from __future__ import annotations
 import base64
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +36,12 @@ BEST_RULES: dict[str, str] = {
 }
 
 # Columns that identify a case rather than measure it (never marked, never averaged).
-ID_COLUMNS = ("case_id", "distribution", "n", "seed", "relaxed", "status", "parent")
+ID_COLUMNS = ("scheme", "case_id", "distribution", "n", "seed", "relaxed", "status", "parent")
+
+# Printed width of one character of table text [mm] at the report's table font size (7.5 pt
+# DejaVu Sans: digits are 0.636 em, bold ones 0.696 em) and of a cell's padding and rules.
+TABLE_CHAR_MM = 1.85
+TABLE_CELL_PAD_MM = 2.2
 
 
 def fmt(value: Any, digits: int = 4) -> str:
@@ -84,6 +89,51 @@ def column_label(name: str) -> str:
     return label.replace("_", " ")
 
 
+def column_formatter(values: Iterable[Any], digits: int = 3) -> Callable[[Any], str]:
+    """One notation for a whole table column: integers as integers; fixed-point with the
+    decimals that give the smallest magnitude ``digits`` significant digits when every
+    magnitude lies in [1e-3, 1e5) and they span less than three decades; otherwise
+    scientific with ``digits - 1`` decimals of the mantissa for every entry ("1.23e-4").
+    NaN is an en dash, booleans yes/no, text stays text."""
+    nums = [float(v) for v in values if _num(v) is not None and not isinstance(v, str)
+            and math.isfinite(float(v))]
+    if nums and all(float(x).is_integer() and abs(x) < 1e6 for x in nums):
+        return lambda v: fmt(int(v)) if _finite(v) else fmt(v)
+    mags = [abs(x) for x in nums if x != 0]
+    if not mags:
+        return lambda v: fmt(v, digits)
+    lo, hi = min(mags), max(mags)
+    if lo >= 1e-3 and hi < 1e5 and hi / lo < 1e3:
+        decimals = min(6, max(0, digits - 1 - math.floor(math.log10(lo))))
+
+        def fixed(v: Any) -> str:
+            if not _finite(v):
+                return fmt(v)
+            return f"{float(v):.{decimals}f}"
+        return fixed
+
+    def sci(v: Any) -> str:
+        if not _finite(v):
+            return fmt(v)
+        if float(v) == 0:
+            return "0"
+        mant, exp = f"{float(v):.{max(digits - 1, 0)}e}".split("e")
+        return f"{mant}e{int(exp)}"
+    return sci
+
+
+def _finite(v: Any) -> bool:
+    x = _num(v)
+    return x is not None and not isinstance(v, str) and math.isfinite(x)
+
+
+def text_width_mm(texts: Iterable[str], header: str = "") -> float:
+    """Estimated printed width of a table column [mm]: its longest cell, or the longest word
+    of its header (headers wrap at spaces), at TABLE_CHAR_MM per character."""
+    longest = max([len(t) for t in texts] + [max((len(w) for w in header.split()), default=0)])
+    return longest * TABLE_CHAR_MM + TABLE_CELL_PAD_MM
+
+
 def cell(text: Any, cls: str = "", title: str = "", digits: int = 4) -> dict[str, str]:
     """One table cell: formatted text, CSS class, tooltip."""
     numeric = _num(text) is not None and not isinstance(text, str)
@@ -103,12 +153,33 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]], digits: int = 4,
     return {"header": list(header), "rows": out_rows, "cls": cls}
 
 
-def embed_png(path: PathLike) -> str:
-    """``path`` as a base64 ``data:image/png`` URI; ValueError when it is not a PNG file."""
+def embed_png(path: PathLike, compact: bool = False) -> str:
+    """``path`` as a base64 ``data:image/png`` URI; ValueError when it is not a PNG file.
+    ``compact``: re-encode with a 256-colour palette when that is smaller (plots have few
+    colours; a third of the bytes, the look unchanged), keeping the HTML report small."""
     data = Path(path).read_bytes()
     if not data.startswith(PNG_SIGNATURE):
         raise ValueError(f"{path} is not a PNG file")
+    if compact:
+        data = _palette_png(data)
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+
+
+def _palette_png(data: bytes) -> bytes:
+    import io
+
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            rgb = im.convert("RGB") if im.mode != "RGB" else im.copy()
+        small = rgb.quantize(colors=256, method=Image.Quantize.MEDIANCUT,
+                             dither=Image.Dither.NONE)
+        out = io.BytesIO()
+        small.save(out, format="PNG", optimize=True)
+    except (OSError, ValueError):
+        return data
+    return out.getvalue() if out.tell() < len(data) else data
 
 
 def png_size(path: PathLike) -> tuple[int, int]:
@@ -140,7 +211,10 @@ def _read_csv(path: PathLike | None, what: str, notes: list[str]) -> pd.DataFram
         return None
     try:
         return pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+    except pd.errors.EmptyDataError:
+        notes.append(f"{what.capitalize()} {path} is empty.")
+        return pd.DataFrame()
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         notes.append(f"{what.capitalize()} {path} could not be read ({exc}).")
         return None
 

@@ -1,10 +1,12 @@
-"""Report sections on the results: claims, reference validation, figures, metrics (per case and
-per seed), pre-relaxation and performance, each as plain template data."""
+"""Report sections on the results: reference validation, figures (headline, animations, the
+paper's figures per scheme), pre-relaxation and performance, each as plain template data."""
 
 from __future__ import annotations
 
+import base64
 import json
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,25 +15,26 @@ import pandas as pd
 
 from ..io import read_run
 from .formatting import (
-    ID_COLUMNS,
     PathLike,
-    _as_bool,
-    _block,
     _num,
-    _status_ok,
-    best_index,
-    best_rule,
     cell,
-    column_label,
+    column_formatter,
     embed_png,
     fmt,
-    numeric_columns,
     png_size,
     print_width,
     table,
 )
-from .names import EXTRA_FIGURES, MAIN_FIGURES, REFERENCE_FIGURE
-from .sections_setup import param_table
+from .names import (
+    EXTRA_FIGURES,
+    FIGURE_SUBJECTS,
+    HEADLINE_NAMES,
+    LAYOUT_QUALITY_NAME,
+    MAIN_FIGURES,
+    REFERENCE_FIGURE,
+    STRIP_NAME,
+)
+from .report_tables import LAYOUT_NAMES, SCHEME_TITLES
 
 # Literature values for Stokes flow in the unit cavity (psi in U L, lengths in L).
 LITERATURE = {
@@ -39,116 +42,31 @@ LITERATURE = {
     "vortex_x_over_L": 0.5,
     "vortex_y_over_L": 0.765,
 }
+# The velocity change a Navier-Stokes solve at Re = 1 makes against Stokes flow
+# (docs/reference.md: "At Re = 1 inertia changes the velocity by about 2e-3 U").
+NAVIER_STOKES_DIFFERENCE = 2e-3
+PAPER_FIGURE_NUMBERS = {name: k for k, name in enumerate(MAIN_FIGURES, start=1)}
+# tallest printed panel of a stacked pair of per-scheme figures [mm]: two and a caption fit
+PAIR_HEIGHT_MM = 112.0
 
 
-VERDICT_CLASSES = {
-    "reproduced": "ok",
-    "not reproduced": "bad",
-    "inconclusive": "warn",
-}
-
-
-def claims_section(claims: pd.DataFrame | None, digits: int) -> dict[str, Any]:
-    """Claims rows with verdict badges, and the verdict counts."""
-    if claims is None:
-        return {"rows": [], "counts": {}, "sentence": "No claims table was produced."}
-    rows = []
-    counts: dict[str, int] = {}
-    for _, r in claims.iterrows():
-        verdict = str(r.get("verdict", "")).strip()
-        counts[verdict] = counts.get(verdict, 0) + 1
-        rows.append({
-            "claim_id": fmt(r.get("claim_id", "")),
-            "claim": fmt(r.get("claim", "")),
-            "metric": fmt(r.get("metric", "")),
-            "values": fmt(r.get("values", ""), digits),
-            "threshold": fmt(r.get("threshold", ""), digits),
-            "verdict": verdict,
-            "badge": VERDICT_CLASSES.get(verdict.lower(), "none"),
-        })
-    if rows:
-        sentence = f"Of {len(rows)} claims of the paper tested here: " + ", ".join(
-            f"{n} {verdict}" for verdict, n in counts.items()) + "."
-    else:
-        sentence = "The claims table has no rows."
-    return {"rows": rows, "counts": counts, "sentence": sentence}
-
-
-def metrics_section(metrics: pd.DataFrame, rules: Mapping[str, str],
-                    digits: int) -> dict[str, Any]:
-    """All cases, every numeric column, best value per marked column in bold."""
-    cols = numeric_columns(metrics)
-    ok = _status_ok(metrics)
-    best: dict[str, set[Any]] = {}
-    for c in cols:
-        rule = best_rule(c, rules)
-        if rule:
-            best[c] = set(best_index(metrics.loc[ok, c], rule))
-    id_cols = [c for c in ("case_id", "distribution", "n", "seed", "relaxed", "status")
-               if c in metrics]
-    header = [column_label(c) for c in id_cols + cols]
-    rows = []
-    for idx, r in metrics.iterrows():
-        row = []
-        for c in id_cols:
-            value = r[c]
-            cls = ""
-            if c == "relaxed":
-                value = "yes" if _as_bool(value) else "no"
-            if c == "status" and not ok[idx]:
-                cls = "bad"
-            row.append(cell(value, cls, digits=digits))
-        for c in cols:
-            is_best = idx in best.get(c, set())
-            row.append(cell(r[c], "best" if is_best else "", "best" if is_best else "",
-                            digits=digits))
-        rows.append(row)
-    marked = [column_label(c) for c in best]
-    return {
-        "table": table(header, rows, digits, cls="metrics"),
-        "marked": marked,
-        "columns": cols,
-        "n_rows": len(rows),
-    }
-
-
-def seed_summary(metrics: pd.DataFrame, summary: pd.DataFrame | None,
-                 digits: int) -> dict[str, Any] | None:
-    """mean ± std per (distribution, n, relaxed) from ``summary`` (metrics_summary.csv, columns
-    ``<metric>_mean`` / ``<metric>_std``) when more than one seed ran, else None."""
-    n_seeds = metrics["seed"].nunique() if "seed" in metrics else 1
-    if n_seeds <= 1 or summary is None:
-        return None
-    df = summary
-    keys = [k for k in ("distribution", "n", "relaxed") if k in df]
-    metric_names = [c[: -len("_mean")] for c in df.columns if c.endswith("_mean")]
-    count_col = next((c for c in ("n_seeds", "seeds", "count") if c in df), None)
-    source = "metrics_summary.csv"
-    header = [column_label(k) for k in keys] + (["seeds"] if count_col else []) + [
-        column_label(m) for m in metric_names]
-    rows = []
-    for _, r in df.iterrows():
-        row: list[Any] = [("yes" if _as_bool(r[k]) else "no") if k == "relaxed" else r[k]
-                          for k in keys]
-        if count_col:
-            row.append(r[count_col])
-        for m in metric_names:
-            mean = r.get(f"{m}_mean")
-            std = r.get(f"{m}_std")
-            text = fmt(mean, digits)
-            if _num(std) is not None and np.isfinite(float(std)):
-                text += f" ± {fmt(std, 2)}"
-            row.append({"text": text, "cls": "num", "title": ""})
-        rows.append(row)
-    return {"table": table(header, rows, digits, cls="metrics"), "source": source}
-
-
-def reference_section(summary_path: PathLike | None, digits: int,
-                      notes: list[str]) -> dict[str, Any]:
-    """Our Stokes reference next to the literature values, plus everything else it reports."""
+def reference_section(summary_path: PathLike | None, digits: int, notes: list[str],
+                      errors: Sequence[float] = ()) -> dict[str, Any]:
+    """Our reference next to the literature values, the Stokes / Navier-Stokes difference
+    against the range of the SPH field ``errors``, and the other numbers it reports."""
+    ns_text = (f"At Re = 1 a steady Navier–Stokes solve differs from Stokes flow by about "
+               f"{NAVIER_STOKES_DIFFERENCE:.0e}".replace("e-0", "e-") + " U (docs/reference.md, "
+               "same mesh; reference.navier_stokes: true switches)")
+    errs = [float(e) for e in errors if e is not None and math.isfinite(float(e))]
+    if errs:
+        ns_text += (f"; the SPH field errors, {fmt(min(errs), 2)}–{fmt(max(errs), 2)} U, are "
+                    f"{fmt(min(errs) / NAVIER_STOKES_DIFFERENCE, 2)}–"
+                    f"{fmt(max(errs) / NAVIER_STOKES_DIFFERENCE, 2)} times larger, so the "
+                    "choice of reference does not change any comparison")
     if summary_path is None or not Path(summary_path).exists():
         notes.append(f"Reference summary {summary_path} is missing.")
-        return {"available": False, "table": None, "other": None, "mesh": "–", "seconds": "–"}
+        return {"available": False, "table": None, "other": None, "mesh": "–", "seconds": "–",
+                "kind": "Stokes", "ns_text": ns_text + "."}
     data = json.loads(Path(summary_path).read_text())
     rows = []
     labels = {
@@ -160,137 +78,280 @@ def reference_section(summary_path: PathLike | None, digits: int,
         ours = _num(data.get(key))
         lit = LITERATURE[key]
         diff = ours - lit if ours is not None else None
-        rows.append([label, cell(ours, digits=5), cell(lit, digits=5), cell(diff, digits=3)])
-    shown = set(labels) | {"mesh", "solve_seconds"}
-    other = [[k, cell(v, digits=digits) if not isinstance(v, dict | list) else json.dumps(v)]
-             for k, v in data.items() if k not in shown]
+        rows.append([label, cell(ours, digits=5), cell(lit, digits=5), cell(diff, digits=2)])
+    re = _num(data.get("re"))
+    kind = "Stokes" if re is None or not math.isfinite(re) else f"Navier–Stokes at Re = {fmt(re)}"
+    wanted = {"u_min": "min u/U on x = L/2", "u_min_y_over_L": "its height y/L",
+              "v_max": "max v/U on y = L/2", "v_max_x_over_L": "its position x/L",
+              "v_min": "min v/U on y = L/2", "v_min_x_over_L": "its position x/L",
+              "corner_eddy_psi": "corner-eddy ψ_max / (U L)", "residual": "solver residual"}
+    other = [[label, cell(_num(data[k]), digits=digits)] for k, label in wanted.items()
+             if k in data]
     return {
         "available": True,
-        "table": table(["quantity", "this reference", "literature", "difference"], rows),
+        "table": table(["quantity", "this reference", "literature (Stokes)", "difference"],
+                       rows),
         "other": table(["quantity", "value"], other, digits) if other else None,
         "mesh": fmt(data.get("mesh")),
         "seconds": fmt(_num(data.get("solve_seconds")), 3),
+        "kind": kind,
+        "ns_text": ns_text + ".",
     }
+
+
+def _png_entry(path: PathLike | None, name: str, notes: list[str], what: str
+               ) -> dict[str, Any]:
+    entry: dict[str, Any] = {"src": None, "missing": "", "print_width": 100.0}
+    if path is None or not Path(path).exists():
+        entry["missing"] = f"{name}.png was not produced"
+    else:
+        try:
+            entry["src"] = embed_png(path, compact=True)
+            entry["print_width"] = print_width(png_size(path))
+        except (OSError, ValueError) as exc:
+            entry["missing"] = str(exc)
+    if entry["missing"]:
+        notes.append(f"Figure {what}: {entry['missing']}.")
+    return entry
+
+
+SEED_NOTES = {
+    "fig_schemes": "Error bars: the range (min–max) over the {k} seeds.",
+    "fig_convergence": "Error bars: ± one standard deviation over the {k} seeds.",
+    "fig_over_time": "Each line is the mean over the {k} seeds.",
+}
+
+
+def seeds_note(name: str, n_seeds: int) -> str:
+    """What the error bars of a figure are with several seeds, or that there are none; the
+    per-case figures say which seed they show."""
+    if n_seeds <= 1:
+        return " One seed: every point is a single realisation, without error bars." \
+            if name in SEED_NOTES else ""
+    if name in SEED_NOTES:
+        return " " + SEED_NOTES[name].format(k=n_seeds)
+    if name in (*MAIN_FIGURES, "fig_relaxation", STRIP_NAME):
+        return f" With {n_seeds} seeds the lowest seed of each case is shown."
+    return ""
 
 
 def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[str, str],
-                    notes: list[str]) -> dict[str, Any]:
-    """Embedded figures in report order; missing or unreadable ones listed, not fatal."""
-    def one(name: str, number: str) -> dict[str, Any]:
-        path = figures.get(name)
-        entry = {"name": name, "number": number, "caption": captions.get(name, ""),
-                 "src": None, "missing": "", "print_width": 100.0}
-        if path is None or not Path(path).exists():
-            entry["missing"] = f"{name}.png was not produced"
-        else:
-            try:
-                entry["src"] = embed_png(path)
-                entry["print_width"] = print_width(png_size(path))
-            except (OSError, ValueError) as exc:
-                entry["missing"] = str(exc)
-        if entry["missing"]:
-            notes.append(f"Figure {name}: {entry['missing']}.")
-        return entry
+                    schemes: Sequence[str], notes: list[str], n_seeds: int = 1,
+                    animations: Mapping[str, Mapping[str, PathLike]] | None = None,
+                    strip_n: int = 60) -> dict[str, Any]:
+    """Embedded figures: the headline figures (both schemes), the particle animations
+    (HTML) and frame strips (PDF), the paper's Figures 1-5 and the extra figures per scheme
+    (``figures`` keyed "{scheme}/{name}"), and the reference figure once. Missing figures
+    are listed, not fatal."""
+    number = 0
+    headline = []
+    for name in HEADLINE_NAMES:
+        number += 1
+        entry = {"name": name, "number": f"Figure {number}",
+                 "caption": captions.get(name, "") + seeds_note(name, n_seeds),
+                 **_png_entry(figures.get(name), name, notes, name)}
+        headline.append(entry)
+    number += 1
+    particles = {"number": f"Figure {number}",
+                 "caption": captions.get(STRIP_NAME, "") + seeds_note(STRIP_NAME, n_seeds),
+                 "name": STRIP_NAME, "schemes": []}
+    for s in schemes:
+        strip = figures.get(f"{s}/{STRIP_NAME}")
+        gifs = []
+        for d in ("regular", "pseudorandom", "random"):
+            cases = (animations or {}).get(s, {})
+            path = cases.get(f"{d}_{strip_n}") or next(
+                (p for k, p in sorted(cases.items()) if k.startswith(f"{d}_{strip_n}_s")
+                 and not k.endswith(("_relaxed", "_packed"))), None)
+            if path is not None and Path(path).exists():
+                gifs.append({"label": f"{LAYOUT_NAMES[d]} {strip_n}²",
+                             "src": "data:image/gif;base64,"
+                                    + base64.b64encode(Path(path).read_bytes()).decode()})
+        entry = {"scheme": s, "title": SCHEME_TITLES.get(s, s), "gifs": gifs,
+                 "strip": _png_entry(strip, f"{s}/{STRIP_NAME}", notes, f"{s}/{STRIP_NAME}")
+                 if strip is not None or animations is not None else None}
+        if entry["strip"] and entry["strip"]["src"]:
+            entry["strip"]["print_width"] = print_width(png_size(strip),
+                                                        max_height_mm=PAIR_HEIGHT_MM)
+        particles["schemes"].append(entry)
+    particles["any"] = any(e["gifs"] or (e["strip"] and e["strip"]["src"])
+                           for e in particles["schemes"])
 
-    main = [one(name, f"Figure {k}") for k, name in enumerate(MAIN_FIGURES, start=1)]
-    extras = [n for n in figures if n not in MAIN_FIGURES and n != REFERENCE_FIGURE]
-    order = [n for n in EXTRA_FIGURES if n in extras] + [n for n in extras
-                                                           if n not in EXTRA_FIGURES]
-    if not extras:
-        order = list(EXTRA_FIGURES)
-    extra = [one(name, f"Figure S{k}") for k, name in enumerate(order, start=1)]
-    ref = one(REFERENCE_FIGURE, "Figure R")
-    return {"main": main, "extra": extra, "reference": ref}
+    ref_key = next((f"{s}/{REFERENCE_FIGURE}" for s in schemes
+                    if figures.get(f"{s}/{REFERENCE_FIGURE}") is not None), REFERENCE_FIGURE)
+    number += 1
+    reference = {"name": REFERENCE_FIGURE, "number": f"Figure {number}",
+                 "caption": captions.get(REFERENCE_FIGURE, ""),
+                 **_png_entry(figures.get(ref_key) or figures.get(REFERENCE_FIGURE),
+                              REFERENCE_FIGURE, notes, REFERENCE_FIGURE)}
+    if reference["src"]:
+        reference["print_width"] = print_width(
+            png_size(figures.get(ref_key) or figures[REFERENCE_FIGURE]), max_height_mm=92.0)
+    per_scheme = []
+    for name in (*MAIN_FIGURES, *EXTRA_FIGURES):
+        number += 1
+        paper_no = PAPER_FIGURE_NUMBERS.get(name)
+        caption = captions.get(name, "") + seeds_note(name, n_seeds)
+        panels = []
+        sizes = []
+        for k, s in enumerate(schemes):
+            key = f"{s}/{name}"
+            entry = {"scheme": s, "title": SCHEME_TITLES.get(s, s), "letter": "abcdefgh"[k],
+                     **_png_entry(figures.get(key), key, notes, key)}
+            if entry["src"]:
+                size = png_size(figures[key])
+                sizes.append(size)
+                # stacked pairs: each panel at most PAIR_HEIGHT_MM tall, so both fit a page
+                entry["print_width"] = print_width(size, max_height_mm=PAIR_HEIGHT_MM)
+            panels.append(entry)
+        # portrait figures (the 4 x 3 grids) print side by side, the others stacked
+        side = len(schemes) > 1 and bool(sizes) and all(h >= 1.05 * w for w, h in sizes)
+        per_scheme.append({"name": name, "number": f"Figure {number}",
+                           "paper": f"the paper's Figure {paper_no}" if paper_no else "",
+                           "caption": caption, "panels": panels,
+                           "layout": "side" if side else "stack"})
+    quality = None
+    if figures.get(LAYOUT_QUALITY_NAME) is not None:
+        number += 1
+        quality = {"name": LAYOUT_QUALITY_NAME, "number": f"Figure {number}",
+                   "caption": captions.get(LAYOUT_QUALITY_NAME, ""),
+                   **_png_entry(figures[LAYOUT_QUALITY_NAME], LAYOUT_QUALITY_NAME, notes,
+                                LAYOUT_QUALITY_NAME)}
+    return {"headline": headline, "particles": particles, "per_scheme": per_scheme,
+            "reference": reference, "quality": quality, "subjects": FIGURE_SUBJECTS}
 
 
-def _parent_row(metrics: pd.DataFrame, case: str) -> pd.Series | None:
-    if "case_id" not in metrics:
+def _relax_row(path: PathLike, notes: list[str], label: str) -> dict[str, Any] | None:
+    try:
+        run = read_run(path, snapshots=False)
+    except (OSError, ValueError, KeyError) as exc:
+        notes.append(f"Relaxation file {label} ({path}) could not be read: {exc}.")
         return None
-    ids = metrics["case_id"].astype(str)
-    parent = case[: -len("_relaxed")] if case.endswith("_relaxed") else None
-    if parent and (ids == parent).any():
-        return metrics[ids == parent].iloc[0]
-    row = metrics[ids == case]
-    if row.empty or not {"distribution", "n"} <= set(metrics):
-        return None
-    r = row.iloc[0]
-    sel = (metrics["distribution"] == r["distribution"]) & (metrics["n"] == r["n"])
-    if "relaxed" in metrics:
-        sel &= ~metrics["relaxed"].map(_as_bool)
-    if "seed" in metrics:
-        sel &= metrics["seed"] == r["seed"]
-    return metrics[sel].iloc[0] if sel.any() else None
+    hist, attrs = run.history, run.attrs
+    ke = np.asarray(hist.get("kinetic_energy", []), dtype=float)
+    t = np.asarray(hist.get("time", []), dtype=float)
+    out: dict[str, Any] = {"attrs": attrs}
+    params = {}
+    try:
+        params = json.loads(attrs.get("params", "{}"))
+    except (TypeError, ValueError):
+        pass
+    lid = _num(params.get("lid_speed")) or 1e-3
+    spacing = _num(attrs.get("spacing"))
+    if ke.size:
+        k = int(np.nanargmax(ke))
+        out.update({"time": t[-1] if t.size else None, "peak": ke[k],
+                    "t_peak": t[k] if t.size > k else None, "final": ke[-1],
+                    "ratio": ke[-1] / ke[k] if ke[k] > 0 else None})
+    if "max_speed" in hist and len(hist["max_speed"]):
+        out["speed"] = float(hist["max_speed"][-1]) / lid
+    if "min_distance" in hist and len(hist["min_distance"]) and spacing:
+        out["dmin"] = float(hist["min_distance"][-1]) / spacing
+    out["steps"] = attrs.get("relax_steps", attrs.get("steps_done"))
+    out["reason"] = attrs.get("relax_stop_reason", "–")
+    out["target"] = attrs.get("ke_fraction")
+    out["wall"] = attrs.get("wall_seconds")
+    return out
 
 
-def relaxation_section(relax_files: Mapping[str, PathLike], metrics: pd.DataFrame,
-                       config: Mapping[str, Any], rules: Mapping[str, str],
-                       digits: int, notes: list[str]) -> dict[str, Any]:
-    """What the relaxation did (steps, energy decay, stop reason) and its effect on metrics."""
-    runs = []
-    for case, path in relax_files.items():
-        entry: dict[str, Any] = {"case": case, "path": str(path), "error": "", "table": None}
-        try:
-            run = read_run(path, snapshots=False)
-        except (OSError, ValueError, KeyError) as exc:
-            entry["error"] = f"could not read {path}: {exc}"
-            notes.append(f"Relaxation file of {case}: {entry['error']}.")
-            runs.append(entry)
-            continue
-        hist = run.history
-        rows: list[list[Any]] = []
-        ke = np.asarray(hist.get("kinetic_energy", []), dtype=float)
-        t = np.asarray(hist.get("time", []), dtype=float)
-        if ke.size:
-            k_peak = int(np.nanargmax(ke))
-            rows += [
-                ["recorded steps", ke.size, ""],
-                ["relaxation time", t[-1] if t.size else None, "s"],
-                ["peak kinetic energy", ke[k_peak], "J/m"],
-                ["time of peak", t[k_peak] if t.size > k_peak else None, "s"],
-                ["final kinetic energy", ke[-1], "J/m"],
-                ["final / peak", ke[-1] / ke[k_peak] if ke[k_peak] > 0 else None, ""],
-            ]
-        if "max_speed" in hist and len(hist["max_speed"]):
-            rows.append(["final max speed", float(hist["max_speed"][-1]), "m/s"])
-        skip = {"params", "format", "timestep_limits"}
-        for key, value in sorted(run.attrs.items()):
-            if key in skip:
+RELAX_ROWS = (
+    ("steps", "relaxation steps"),
+    ("reason", "stop reason"),
+    ("target", "target: final / peak kinetic energy below"),
+    ("time", "relaxation time [s]"),
+    ("t_peak", "time of the kinetic-energy peak [s]"),
+    ("peak", "peak kinetic energy [J/m]"),
+    ("final", "final kinetic energy [J/m]"),
+    ("ratio", "final / peak kinetic energy"),
+    ("speed", "final max speed /U"),
+    ("dmin", "final min distance /Δ"),
+    ("wall", "wall time [s]"),
+)
+EFFECT_METRICS = (
+    ("common_rms_error_over_U", "field RMS error, common mask /U"),
+    ("max_abs_error_over_U", "max error /U"),
+    ("profile_rms_error_over_U", "centreline RMS error /U"),
+    ("profile_noise_over_U", "centreline noise /U"),
+    ("profile_bias_over_U", "centreline bias /U"),
+)
+
+
+def relaxation_section(relax_files: Mapping[str, PathLike], groups: pd.DataFrame,
+                       config: Mapping[str, Any], digits: int,
+                       notes: list[str]) -> dict[str, Any]:
+    """What each relaxation did (one column per relaxed run, quantities as rows) and its
+    effect: per scheme the relaxed and unrelaxed values of the error and noise metrics."""
+    runs = {}
+    for key, path in relax_files.items():
+        row = _relax_row(path, notes, key)
+        if row is not None:
+            runs[key] = row
+    run_table = None
+    if runs:
+        keys = list(runs)
+        body = []
+        for field, label in RELAX_ROWS:
+            vals = [runs[k].get(field) for k in keys]
+            if all(v is None for v in vals):
                 continue
-            rows.append([key, value, ""])
-        entry["table"] = table(["quantity", "value", "unit"], rows, digits)
-        runs.append(entry)
-
+            f = column_formatter([v for v in vals if not isinstance(v, str)], digits)
+            body.append([{"text": label, "cls": "", "title": ""}] + [
+                {"text": v if isinstance(v, str) else f(v), "cls": "" if isinstance(v, str)
+                 else "num", "title": ""} for v in vals])
+        run_table = {"header": ["quantity"] + keys, "rows": body, "cls": "relax"}
     effect = None
-    relaxed_ids = list(relax_files)
-    if "relaxed" in metrics and "case_id" in metrics:
-        relaxed_ids += [c for c in metrics.loc[metrics["relaxed"].map(_as_bool), "case_id"]
-                        if c not in relaxed_ids]
-    cols = [c for c in numeric_columns(metrics) if best_rule(c, rules)]
-    rows = []
-    for case in relaxed_ids:
-        parent = _parent_row(metrics, case)
-        mine = metrics[metrics["case_id"].astype(str) == case] if "case_id" in metrics else None
-        if parent is None or mine is None or mine.empty:
-            notes.append(f"Relaxation effect of {case}: no metrics row for it or its parent.")
-            continue
-        r = mine.iloc[0]
-        for c in cols:
-            a, b = _num(parent[c]), _num(r[c])
-            ratio = b / a if a not in (None, 0) and b is not None else None
-            better = best_index(pd.Series([a, b], index=["parent", "relaxed"]),
-                                best_rule(c, rules) or "min")
-            cls = "best" if better == ["relaxed"] else ""
-            rows.append([case, parent.get("case_id", "?"), column_label(c), cell(a, digits=digits),
-                         cell(b, cls, digits=digits), cell(ratio, digits=3)])
-    if rows:
-        effect = table(["relaxed case", "unrelaxed case", "metric", "unrelaxed", "relaxed",
-                        "relaxed / unrelaxed"], rows, digits)
-    return {
-        "runs": runs,
-        "effect": effect,
-        "config": param_table(_block(config, "relaxation"), digits),
-        "any": bool(runs or rows or _block(config, "relaxation")),
-    }
+    prepared = groups[groups["start"] != "layout"] if len(groups) else groups
+    pairs = []
+    for _, r in prepared.iterrows():
+        twin = groups[(groups["scheme"] == r["scheme"])
+                      & (groups["distribution"] == r["distribution"])
+                      & (groups["n"] == r["n"]) & (groups["start"] == "layout")]
+        if len(twin):
+            pairs.append((r, twin.iloc[0]))
+    if pairs:
+        starts = list(dict.fromkeys(str(r["start"]) for r, _ in pairs))
+        header = ["metric", "from the layout"]
+        for st in starts:
+            header += [st, f"{st} / layout"]
+        body: list[Any] = []
+        schemes = list(dict.fromkeys(str(r["scheme"]) for r, _ in pairs))
+        for scheme in schemes:
+            mine = [(r, t) for r, t in pairs if r["scheme"] == scheme]
+            body.append({"group": f"{scheme} scheme: {mine[0][0]['distribution']}_"
+                                  f"{int(mine[0][0]['n'])}"})
+            for m, label in EFFECT_METRICS:
+                if m not in groups:
+                    continue
+                base = float(mine[0][1][m])
+                vals = [base] + [float(r[m]) for r, _ in mine]
+                f = column_formatter(vals, digits)
+                row: list[Any] = [{"text": label, "cls": "", "title": ""},
+                                  {"text": f(base), "cls": "num", "title": ""}]
+                for st in starts:
+                    r = next((r for r, _ in mine if r["start"] == st), None)
+                    if r is None:
+                        row += [{"text": "–", "cls": "num", "title": ""}] * 2
+                        continue
+                    b = float(r[m])
+                    ratio = b / base if base and math.isfinite(base) and math.isfinite(b) \
+                        else math.nan
+                    cls = "num" + (" best" if math.isfinite(ratio) and ratio < 1 else "")
+                    row += [{"text": f(b), "cls": cls, "title": ""},
+                            {"text": "", "cls": "num", "title": "", "ratio": ratio}]
+                body.append(row)
+        # the ratio columns: one notation per column
+        rows = [r for r in body if isinstance(r, list)]
+        for j in range(3, len(header), 2):
+            f = column_formatter([r[j]["ratio"] for r in rows if "ratio" in r[j]], 2)
+            for r in rows:
+                if "ratio" in r[j]:
+                    r[j]["text"] = f(r[j].pop("ratio"))
+        subject = ", ".join(sorted({f"{r['distribution']}_{int(r['n'])}" for r, _ in pairs}))
+        effect = {"table": {"header": header, "rows": body, "cls": "relax"},
+                  "subject": subject, "starts": starts}
+    block = dict(config.get("relaxation") or {})
+    return {"runs": run_table, "effect": effect, "settings": block,
+            "any": bool(runs or pairs), "attrs": {k: v["attrs"] for k, v in runs.items()}}
 
 
 def benchmark_totals(bench_dir: PathLike | None) -> dict[str, Any]:
@@ -315,25 +376,37 @@ def benchmark_totals(bench_dir: PathLike | None) -> dict[str, Any]:
         return {"total": None, "files": 0, "table": None}
     rows = [[stage, len(v), sum(v)] for stage, v in sorted(per_stage.items())]
     total = sum(r[2] for r in rows)
+    f = column_formatter([r[2] for r in rows], 3)
     return {"total": total, "files": sum(r[1] for r in rows), "total_text": fmt(total, 4),
             "hours_text": fmt(total / 3600, 3),
-            "table": table(["stage", "jobs", "seconds"], rows, 4)}
+            "table": {"header": ["stage", "jobs", "job time [s]"],
+                      "rows": [[cell(a), cell(b), {"text": f(c), "cls": "num", "title": ""}]
+                               for a, b, c in rows], "cls": ""}}
 
 
-def performance_section(metrics: pd.DataFrame, bench_dir: PathLike | None,
-                        digits: int) -> dict[str, Any]:
-    """Per-case wall time and throughput, and the workflow total from benchmark files."""
-    cols = [c for c in ("wall_seconds", "particle_steps_per_second") if c in metrics]
-    id_cols = [c for c in ("case_id", "n") if c in metrics]
-    extra = [c for c in metrics.columns if c not in cols and c not in ID_COLUMNS
-             and ("seconds" in c or "per_second" in c or c == "steps_done")]
-    header = [column_label(c) for c in id_cols + cols + extra]
-    rows = [[r[c] for c in id_cols + cols + extra] for _, r in metrics.iterrows()]
-    run_total = float(pd.to_numeric(metrics["wall_seconds"], errors="coerce").sum()) \
-        if "wall_seconds" in metrics else None
-    return {
-        "table": table(header, rows, digits) if cols else None,
-        "run_total": run_total,
-        "run_total_text": fmt(run_total, 4),
-        "bench": benchmark_totals(bench_dir),
-    }
+def performance_section(metrics: pd.DataFrame, schemes: Sequence[str],
+                        bench_dir: PathLike | None) -> dict[str, Any]:
+    """Wall time and throughput per scheme and resolution (mean over the layouts and seeds),
+    and the workflow total from the benchmark files."""
+    if "wall_seconds" not in metrics:
+        return {"table": None, "run_total_text": "–", "bench": benchmark_totals(bench_dir)}
+    df = metrics.copy()
+    if "scheme" not in df:
+        df["scheme"] = "paper"
+    cols = [("wall_seconds", "wall time per run [s]"), ("steps_done", "steps"),
+            ("particle_steps_per_second", "particle-steps per second")]
+    cols = [(c, lab) for c, lab in cols if c in df]
+    g = df.groupby(["scheme", "n"], sort=False)[[c for c, _ in cols]].mean().reset_index()
+    fmts = {c: column_formatter(g[c], 3) for c, _ in cols}
+    rows: list[Any] = []
+    for s in schemes:
+        sub = g[g["scheme"] == s].sort_values("n")
+        if sub.empty:
+            continue
+        rows.append({"group": f"{s} scheme"})
+        for _, r in sub.iterrows():
+            rows.append([{"text": f"{int(r['n'])}²", "cls": "num", "title": ""}] + [
+                {"text": fmts[c](r[c]), "cls": "num", "title": ""} for c, _ in cols])
+    total = float(pd.to_numeric(df["wall_seconds"], errors="coerce").sum())
+    return {"table": {"header": ["n"] + [lab for _, lab in cols], "rows": rows, "cls": ""},
+            "run_total_text": fmt(total, 4), "bench": benchmark_totals(bench_dir)}

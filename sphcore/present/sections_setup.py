@@ -1,9 +1,8 @@
-"""Report section 2, the setup: the study matrix, the configuration blocks with units and
-meanings, the scheme parameters and the time-step limits per resolution."""
+"""Report setup: the study in one paragraph, each scheme described in a few lines with its
+parameter values, the per-scheme time-step table, and the annotated configuration (appendix)."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -11,113 +10,233 @@ from typing import Any
 
 import pandas as pd
 
-from ..params import SchemeParams
-from .formatting import _block, _status_ok, cell, table
+from .formatting import _block, _status_ok, column_formatter, fmt
 
-# Units and meanings of the configuration keys that the report tabulates.
-PARAM_INFO: dict[str, tuple[str, str]] = {
-    "length": ("m", "cavity side L"),
-    "lid_speed": ("m/s", "lid velocity U"),
-    "rho0": ("kg/m³", "reference density ρ0"),
-    "eta": ("Pa s", "dynamic viscosity η"),
-    "sound_speed": ("m/s", "c in p = c²ρ"),
-    "scheme": ("", "SPH scheme"),
-    "kernel": ("", "smoothing kernel"),
-    "dt": ("s", "time step"),
-    "steps": ("", "number of time steps"),
-    "snapshot_every": ("steps", "snapshot interval"),
-    "xsph_eps": ("", "XSPH coefficient (added once per step)"),
-    "wall_r0_factor": ("Δ", "wall-force cut-off r0 / spacing"),
-    "wall_strength": ("m²/s²", "D of the Lennard-Jones wall force"),
-    "wall_p1": ("", "repulsive exponent"),
-    "wall_p2": ("", "attractive exponent"),
-    "h_factor": ("Δ", "smoothing length h / spacing"),
-    "threads": ("", "Numba threads per run"),
-    "e0": ("J/kg", "initial specific internal energy"),
-    "history_every": ("steps", "time-history sampling interval"),
-    "threads_per_run": ("", "Numba threads per SPH run"),
-    "mem_mb_per_run": ("MB", "memory requested per SPH job"),
-    "runtime_min_per_run": ("min", "wall time requested per SPH job"),
-    "boundary": ("", "pseudo-random shifts near the walls"),
-    "min_steps": ("", "relaxation runs at least this many steps"),
-    "distributions": ("", "initial layouts"),
-    "resolutions": ("", "particles per side n"),
-    "seeds": ("", "random seeds"),
-    "jitter": ("Δ", "pseudo-random shift, fraction of the spacing"),
-    "cases": ("", "cases that are pre-relaxed"),
-    "ke_fraction": ("", "stop when KE < fraction × peak KE"),
-    "max_steps": ("", "relaxation step cap"),
+SCHEME_SOURCES = {
+    "paper": "FORMULATION.md / docs/formulation.md: the shear-cavity solver of Liu & Liu (2003) "
+             "that the paper derives its model from",
+    "tvf": "TVF.md: the transport-velocity formulation of Adami, Hu & Adams (J. Comput. Phys. "
+           "241, 2013) with their generalised wall boundary condition (J. Comput. Phys. 231, "
+           "2012)",
 }
 
 
-def param_table(block: Mapping[str, Any], digits: int) -> dict[str, Any]:
-    """key / value / unit / meaning for one configuration block."""
-    rows = []
-    for key, value in block.items():
-        unit, meaning = PARAM_INFO.get(key, ("", ""))
-        if isinstance(value, Mapping):
-            value = json.dumps(value, sort_keys=True)
-        rows.append([{"text": key, "cls": "key", "title": ""}, cell(value, digits=digits),
-                     unit, meaning])
-    return table(["key", "value", "unit", "meaning"], rows, digits)
-
-
-def scheme_params(config: Mapping[str, Any]) -> SchemeParams:
-    """SchemeParams from the physics and numerics blocks (keys it does not know are left out)."""
-    known = {f.name for f in dataclasses.fields(SchemeParams)}
-    values = {**_block(config, "physics"), **_block(config, "numerics")}
-    return SchemeParams(**{k: v for k, v in values.items() if k in known})
-
-
-def timestep_section(config: Mapping[str, Any], resolutions: Sequence[int],
-                     digits: int) -> dict[str, Any]:
-    """Per resolution: each stability limit [s] and dt/limit (> 1 flagged)."""
-    from ..schemes.paper import timestep_limits
+def scheme_params(config: Mapping[str, Any], scheme: str):
+    """The parameter set of ``scheme`` from the configuration (physics + numerics.<scheme>),
+    its defaults when the configuration does not give the blocks."""
+    from ..params import PARAMS_BY_SCHEME
+    from ..study import scheme_params as study_params
 
     try:
-        params = scheme_params(config)
-    except (TypeError, ValueError) as exc:
-        return {"table": None, "note": f"Time-step limits not computed: {exc}"}
-    rows = []
-    names: list[str] = []
-    for n in resolutions:
-        limits = timestep_limits(params, int(n))
-        names = list(limits)
-        row: list[Any] = [int(n), params.length / n, params.dt]
-        for name in names:
-            ratio = params.dt / limits[name] if limits[name] > 0 else math.inf
-            row.append(limits[name])
-            cls = "bad" if ratio > 1 else ("warn" if ratio > 0.5 else "")
-            row.append(cell(ratio, cls, digits=3))
-        rows.append(row)
-    header = ["n", "Δ = L/n [m]", "dt [s]"]
-    for name in names:
-        header += [f"{name.replace('_', ' ')} limit [s]", f"dt / {name.replace('_', ' ')}"]
-    return {"table": table(header, rows, digits), "note": ""}
+        return study_params(dict(config), scheme)
+    except (KeyError, TypeError, ValueError):
+        block = {**_block(config, "physics"),
+                 **{k: (None if v == "auto" else v)
+                    for k, v in _block(_block(config, "numerics"), scheme).items()}}
+        cls = PARAMS_BY_SCHEME[scheme]
+        known = set(cls.__dataclass_fields__)
+        return cls(**{k: v for k, v in block.items() if k in known})
 
 
-def matrix_section(config: Mapping[str, Any], metrics: pd.DataFrame) -> dict[str, Any]:
-    """Distribution × resolution grid; each cell lists the cases run and their status."""
-    study = _block(config, "study")
-    dists = list(study.get("distributions") or sorted(metrics.get("distribution", pd.Series())
-                                                      .dropna().unique()))
-    res = [int(n) for n in (study.get("resolutions") or sorted(metrics.get("n", pd.Series())
-                                                                .dropna().unique()))]
-    rows = []
-    for d in dists:
-        row: list[Any] = [{"text": d, "cls": "key", "title": ""}]
-        for n in res:
-            if {"distribution", "n"} <= set(metrics):
-                sel = metrics[(metrics["distribution"] == d) & (metrics["n"] == n)]
-            else:
-                sel = metrics.iloc[0:0]
-            if sel.empty:
-                row.append({"text": "not run", "cls": "muted", "title": ""})
+def _scheme_module(scheme: str):
+    from ..schemes import get_scheme
+
+    return get_scheme(scheme)
+
+
+def scheme_descriptions(config: Mapping[str, Any], schemes: Sequence[str],
+                        digits: int = 4) -> list[dict[str, Any]]:
+    """Per scheme: its title, where it is defined, and a few lines with the values used."""
+    out = []
+    for s in schemes:
+        try:
+            p = scheme_params(config, s)
+        except (KeyError, TypeError, ValueError) as exc:
+            out.append({"scheme": s, "source": SCHEME_SOURCES.get(s, ""),
+                        "lines": [f"parameters not available ({exc})"]})
+            continue
+        f = lambda v: fmt(v, digits)  # noqa: E731
+        if s == "paper":
+            lines = [
+                ("Kernel", f"cubic spline, support 2h, h = {f(p.h_factor)} Δ (Δ = L/n); "
+                           "equal masses m = ρ0Δ²."),
+                ("Density", "normalised summation; with equal masses it returns ρ0 for ever: "
+                            "the density is frozen."),
+                ("Pressure", f"p = c²ρ with c = {f(p.sound_speed)} m/s and no reference "
+                             "pressure: a uniform background, no short-range repulsion."),
+                ("Viscosity", "τ = η ε with the 3-D deviatoric factor −2/3 kept in 2-D; the "
+                              "symmetric Σⱼ mⱼ(σᵢ/ρᵢ² + σⱼ/ρⱼ²)·∇W momentum form."),
+                ("Walls", f"8n fixed particles on the wall lines at Δ/2, lid at U, plus a "
+                          f"Lennard-Jones repulsion ({p.wall_p1}–{p.wall_p2}, D = "
+                          f"{f(p.wall_strength)} m²/s², r0 = {f(p.wall_r0_factor)} Δ), no "
+                          "reaction on the wall."),
+                ("XSPH", f"velocity smoothing ε = {f(p.xsph_eps)} added once per step (not "
+                         "× dt), so its diffusivity depends on dt."),
+                ("Time", f"the book's leapfrog, fixed dt = {f(p.dt)} s, {p.run_steps} steps "
+                         f"(t_end = {f(p.run_steps * p.dt)} s) at every n."),
+            ]
+        elif s == "tvf":
+            c0 = "auto: 10U max(1, √(n/Re))" if p.sound_speed is None else \
+                f"{f(p.sound_speed)} m/s"
+            dt = "auto: min(0.25h/(c0 + U), 0.125h²/ν)" if p.dt is None else f"{f(p.dt)} s"
+            pb = "ρ0c0²" if p.background_pressure is None else f"{f(p.background_pressure)} Pa"
+            lines = [
+                ("Kernel", f"quintic spline, support 3h, h = {f(p.h_factor)} Δ; m = ρ0Δ²."),
+                ("Density", "number-density summation ρᵢ = m Σⱼ Wᵢⱼ (self included): the "
+                            "density varies."),
+                ("Pressure", f"p = c0²(ρ − ρ0), sound speed c0 {c0} (45U–89U at 20²–80², "
+                             "Re = 1)."),
+                ("Transport velocity", f"particles move with ũ = u + (dt/2) a_b, a background "
+                                       f"pressure p_b = {pb} evening out the spacing; "
+                                       "artificial stress A = ρu(ũ − u) in the momentum "
+                                       "equation."),
+                ("Viscosity", f"laminar (Morris-type) term with the harmonic-mean viscosity "
+                              f"and r² + {f(p.viscous_eps)} h² in the denominator."),
+                ("Walls", "generalised wall condition: four layers of dummy particles on the "
+                          "lattice outside the box, pressure extrapolated from the fluid, "
+                          "no-slip ghost velocity 2u_w − û; no wall force, no XSPH."),
+                ("Time", f"kick-drift-kick; dt {dt}; t_end = {f(p.t_end)} s"
+                         + (f", {p.steps} steps" if p.steps else "") + "."),
+            ]
+        else:
+            lines = [("Parameters", json.dumps(p.to_dict(), default=str))]
+        out.append({"scheme": s, "source": SCHEME_SOURCES.get(s, ""),
+                    "lines": [{"key": k, "text": t} for k, t in lines]})
+    return out
+
+
+def timestep_section(config: Mapping[str, Any], schemes: Sequence[str],
+                     resolutions: Sequence[int], digits: int = 3) -> dict[str, Any]:
+    """Per scheme and resolution: c, dt, steps, each stability limit's dt/limit (> 1 red,
+    > 0.5 amber), and ``viscous_ratio`` {scheme: {n: dt/viscous limit}} for the text; one
+    number notation per column."""
+    raw: list[Any] = []
+    ratios: dict[str, dict[int, float]] = {}
+    notes = []
+    limit_names = ["viscous", "acoustic", "wall_force"]
+    for s in schemes:
+        try:
+            p = scheme_params(config, s)
+            mod = _scheme_module(s)
+        except (KeyError, TypeError, ValueError) as exc:
+            notes.append(f"time-step limits of {s} not computed: {exc}")
+            continue
+        raw.append({"group": f"{s} scheme"})
+        ratios[s] = {}
+        for n in resolutions:
+            limits = mod.timestep_limits(p, int(n))
+            dt = mod.resolved_dt(p, int(n))
+            steps = mod.resolved_steps(p, int(n))
+            c = p.c0(int(n)) if hasattr(p, "c0") else p.sound_speed
+            row = [int(n), c / p.lid_speed, dt, int(steps), dt * steps,
+                   limits.get("viscous", math.nan)]
+            for name in limit_names:
+                lim = limits.get(name)
+                row.append(None if lim is None else (dt / lim if lim > 0 else math.inf))
+            ratios[s][int(n)] = row[6] if row[6] is not None else math.nan
+            raw.append(row)
+    body = [r for r in raw if isinstance(r, list)]
+    fmts = [column_formatter([r[j] for r in body if r[j] is not None],
+                             2 if j >= 6 else digits)
+            for j in range(len(body[0]))] if body else []
+    rows: list[Any] = []
+    for r in raw:
+        if not isinstance(r, list):
+            rows.append(r)
+            continue
+        out = [{"text": f"{r[0]}²", "cls": "num", "title": ""}]
+        for j in range(1, len(r)):
+            if r[j] is None:
+                out.append({"text": "–", "cls": "num muted", "title": "no such limit"})
                 continue
-            ok = _status_ok(sel)
-            parts = []
-            for (_, r), good in zip(sel.iterrows(), ok, strict=True):
-                parts.append(f"{r.get('case_id', '?')}" + ("" if good else f" ({r['status']})"))
-            row.append({"text": ", ".join(parts), "cls": "" if ok.all() else "bad", "title": ""})
-        rows.append(row)
-    return {"table": table(["distribution"] + [f"{n}²" for n in res], rows), "resolutions": res}
+            cls = "num"
+            if j >= 6:
+                cls += " bad" if r[j] > 1 + 1e-9 else (" warn" if r[j] > 0.5 else "")
+            out.append({"text": fmts[j](r[j]), "cls": cls, "title": ""})
+        rows.append(out)
+    header = ["n", "sound speed c /U", "dt [s]", "steps", "t_end [s]",
+              "viscous limit 0.125h²/ν [s]", "dt / viscous limit", "dt / acoustic limit",
+              "dt / wall-force limit"]
+    return {"table": {"header": header, "rows": rows, "cls": "timestep"} if body else None,
+            "note": "; ".join(notes), "viscous_ratio": ratios}
+
+
+def study_summary(config: Mapping[str, Any], metrics: pd.DataFrame,
+                  schemes: Sequence[str]) -> dict[str, Any]:
+    """The study in numbers: runs per scheme, layouts, resolutions, seeds, relaxed twins and
+    which runs did not complete."""
+    study = _block(config, "study")
+    dists = list(study.get("distributions") or
+                 list(dict.fromkeys(metrics.get("distribution", pd.Series()).dropna())))
+    res = [int(n) for n in (study.get("resolutions") or
+                            sorted(metrics.get("n", pd.Series()).dropna().unique()))]
+    seeds = list(study.get("seeds") or sorted(metrics.get("seed", pd.Series([1])).unique()))
+    ok = _status_ok(metrics)
+    failed = [f"{r.get('scheme', '')}/{r['case_id']} ({r['status']})"
+              for (_, r), good in zip(metrics.iterrows(), ok, strict=True) if not good]
+    relaxed = metrics[metrics["relaxed"].map(lambda v: str(v).lower() in ("true", "1"))] \
+        if "relaxed" in metrics else metrics.iloc[0:0]
+    per_scheme = {s: int((metrics.get("scheme", pd.Series(["paper"] * len(metrics))) == s)
+                         .sum()) for s in schemes}
+    twins = sorted({str(c) for c in metrics.get("case_id", pd.Series(dtype=str))
+                    if str(c).endswith(("_relaxed", "_packed"))})
+    phys = _block(config, "physics")
+    units = {"length": "m", "lid_speed": "m/s", "rho0": "kg/m³", "eta": "Pa s"}
+    physics_text = {k: f"{fmt(phys[k])} {u}" if k in phys else "–" for k, u in units.items()}
+    try:
+        physics_text["re"] = fmt(phys["rho0"] * phys["lid_speed"] * phys["length"]
+                                 / phys["eta"], 3)
+    except (KeyError, TypeError, ZeroDivisionError):
+        physics_text["re"] = "–"
+    names = {"regular": "regular", "pseudorandom": "pseudo-random", "random": "random"}
+    return {
+        "distributions": dists, "layouts": [names.get(d, d) for d in dists],
+        "resolutions": res, "seeds": seeds,
+        "n_runs": len(metrics), "per_scheme": per_scheme,
+        "relaxed_ids": sorted(set(relaxed["case_id"].astype(str))) if len(relaxed) else [],
+        "twin_ids": twins,
+        "failed": failed,
+        "physics": phys, "physics_text": physics_text,
+    }
+
+
+def _schema_descriptions(schema: Mapping[str, Any] | None) -> dict[tuple[str, ...], str]:
+    out: dict[tuple[str, ...], str] = {}
+
+    def walk(node: Mapping[str, Any], path: tuple[str, ...]) -> None:
+        for key, sub in (node.get("properties") or {}).items():
+            if not isinstance(sub, Mapping):
+                continue
+            if sub.get("description"):
+                out[(*path, key)] = " ".join(str(sub["description"]).split())
+            walk(sub, (*path, key))
+    if schema:
+        walk(schema, ())
+    return out
+
+
+def annotated_yaml(config: Mapping[str, Any], schema: Mapping[str, Any] | None) -> str:
+    """The configuration as YAML, each key followed by its schema description as a comment:
+    the configuration printed once, with the meaning of every value."""
+    import yaml
+
+    desc = _schema_descriptions(schema)
+    lines: list[str] = []
+
+    def scalar(v: Any) -> str:
+        text = yaml.safe_dump(json.loads(json.dumps(v, default=str)), default_flow_style=True,
+                              width=10_000).strip()
+        return text.removesuffix("...").strip()
+
+    def emit(node: Mapping[str, Any], path: tuple[str, ...], indent: int) -> None:
+        for key, value in node.items():
+            p = (*path, str(key))
+            comment = f"  # {desc[p]}" if p in desc else ""
+            pad = "  " * indent
+            if isinstance(value, Mapping) and value:
+                lines.append(f"{pad}{key}:{comment}")
+                emit(value, p, indent + 1)
+            else:
+                lines.append(f"{pad}{key}: {scalar(value)}{comment}")
+    emit(config, (), 0)
+    return "\n".join(lines) + "\n"

@@ -118,25 +118,6 @@ def find_neighbours_into(x: np.ndarray, radius: float, lo: float, hi: float, nbr
     return cnt.max() if x.shape[0] > 0 else 0
 
 
-@njit(cache=True)
-def find_neighbours(x: np.ndarray, radius: float, lo: float, hi: float,
-                    cap: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """All j != i with |x_i - x_j| < radius, for particles in the box [lo, hi]^2 [m].
-
-    Returns (nbr (N, cap') int32, dist (N, cap') [m], cnt (N,)) with rows padded beyond cnt[i].
-    """
-    n = x.shape[0]
-    cnt = np.zeros(n, np.int64)
-    while True:
-        # int32 rows, as the solver's: one compiled specialisation serves both
-        nbr = np.empty((n, cap), np.int32)
-        dist = np.empty((n, cap))
-        need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)
-        if need <= cap:
-            return nbr, dist, cnt
-        cap = int(need) + 8
-
-
 # Verlet candidate rows: cand (N, cap) int32 ascending j, ncand (N,), xref (N, 2) positions at
 # the last build [m] (nan: never built), dist (N, cap) scratch of the build [m].
 VerletRows = namedtuple("VerletRows", ["cand", "ncand", "xref", "dist"])

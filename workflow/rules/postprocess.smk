@@ -4,7 +4,7 @@
 from sphcore.post.config import CLAIM_KEYS, FIELDS_KEYS, FIGURE_KEYS, config_subset
 # Code versions as params: editing the analysis (or figure) code reruns what it made.
 ANALYSIS_HASH = source_hash(("post", "solver/kernel_arrays"))
-FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/names", "present/plotting",
+FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/plotting",
                             "present/figures", "present/figures_paper", "present/figures_extra"))
 POST = config.get("postprocessing", {})
 

@@ -17,23 +17,32 @@ def _paths(value: Any) -> list[str]:
     return [value] if isinstance(value, str) else [str(v) for v in value]
 
 
+def _first(smk: Any, name: str) -> str | None:
+    paths = _paths(getattr(smk.input, name, None))
+    return paths[0] if paths else None
+
+
 def main(smk: Any) -> None:
     """Read the rule's inputs, params and config; write both outputs; log what was missing."""
     logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
                         format="%(asctime)s %(levelname)s %(message)s")
     log = logging.getLogger("report")
-    summary = _paths(getattr(smk.input, "summary", None))
+    per_scheme = _paths(smk.input.figures) + _paths(getattr(smk.input, "strips", None))
     try:
         context = render_report(
             smk.input.metrics,
             smk.input.claims,
-            {f"{Path(p).parent.name}/{Path(p).stem}": p for p in _paths(smk.input.figures)}
-            | {Path(p).stem: p for p in _paths(smk.input.headline)},
+            {f"{Path(p).parent.name}/{Path(p).stem}": p for p in per_scheme}
+            | {Path(p).stem: p for p in _paths(smk.input.headline)
+               + _paths(getattr(smk.input, "layout_quality", None))},
             smk.input.reference,
             smk.output.html,
             smk.output.pdf,
             config={k: v for k, v in smk.config.items() if not k.startswith("_")},
-            metrics_summary=summary[0] if summary else None,
+            metrics_summary=_first(smk, "summary"),
+            claim_parts=_first(smk, "claim_parts"),
+            metrics_over_time=_first(smk, "series"),
+            animations=_paths(getattr(smk.input, "animations", None)),
             relax_files=_paths(smk.input.relax),
             config_files=smk.config.get("_config_files", []),
             repo_dir=Path.cwd(),
