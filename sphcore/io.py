@@ -245,3 +245,14 @@ def read_run(path: str | Path, snapshots: bool = True) -> RunData:
             snapshots=snaps,
         )
 
+
+
+def read_run_or_quarantine(path: str | Path, snapshots: bool = True) -> RunData:
+    """``read_run``; a damaged file is moved aside (``quarantine``) so that the step that
+    makes it is planned again, and the error says so."""
+    try:
+        return read_run(path, snapshots=snapshots)
+    except DamagedFile as err:
+        aside = quarantine(path)
+        raise DamagedFile(f"{err}. Moved it to {aside}; `snakemake -j2 all` makes it "
+                          "again.") from None

@@ -86,8 +86,11 @@ def test_error_fields_share_one_colour_scale(kind):
     assert len(meshes) == 3
     assert len({id(m.norm) for m in meshes}) == 1
     assert meshes[0].norm.vmin == 0.0
-    if kind == "abs":
-        assert meshes[0].norm.vmax == pytest.approx(max(v.max() for _, v in fields.values()))
+    # one scale for all panels: the 99th percentile of all their values, so that a few hot
+    # spots cannot make the other panels one colour (the colour bar then has an arrow)
+    allv = np.concatenate([v.ravel() for _, v in fields.values()])
+    assert meshes[0].norm.vmax == pytest.approx(np.percentile(allv, 99))
+    assert meshes[0].norm.vmax < allv.max()
     assert ("/ U" if kind == "abs" else "/ |u_{ref}|") in bars[0].get_ylabel()
     assert "no run" in texts(fig)
 

@@ -10,15 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io import (
-    DamagedFile,
-    RunData,
-    prepare_output,
-    provenance,
-    quarantine,
-    read_run,
-    write_run,
-)
+from ..io import RunData, prepare_output, provenance, read_run, read_run_or_quarantine, write_run
 from ..params import CaseSpec
 from ..records import STATUS_COMPLETE, SimulationDiverged
 from ..schemes import get_scheme, timestep_warnings
@@ -127,12 +119,7 @@ def write_initial(case: CaseSpec, params: Any, out: str | Path) -> RunData:
 def read_start(initial_file: str | Path) -> RunData:
     """The run file a case starts from; a damaged one is moved aside (so that the step that
     makes it is planned again) and the error says so."""
-    try:
-        return read_run(initial_file, snapshots=False)
-    except DamagedFile as err:
-        aside = quarantine(initial_file)
-        raise DamagedFile(f"{err}. Moved it to {aside}; `snakemake -j2 all` makes it "
-                          "again.") from None
+    return read_run_or_quarantine(initial_file, snapshots=False)
 
 
 def start_positions(initial_file: str | Path) -> np.ndarray:

@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+from sphcore.io import read_run_or_quarantine  # noqa: E402
 from sphcore.logs import step_logging  # noqa: E402
 from sphcore.present.animate import animate_run, frame_strip  # noqa: E402
 
@@ -17,6 +18,7 @@ with step_logging(sm.log[0], step) as log:
     params = dict(sm.params.items())
     colour_by = params.get("colour_by", "row")
     if "gif" in outputs:
+        read_run_or_quarantine(sm.input.run, snapshots=False)  # a damaged run: rerun it
         animate_run(sm.input.run, outputs["gif"], colour_by=colour_by,
                     fps=params.get("fps", 4), dpi=params.get("dpi", 80))
         log.info("wrote %s (colour by %s)", outputs["gif"], colour_by)

@@ -3,7 +3,7 @@
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.io import DamagedFile, quarantine, read_run
+from sphcore.io import read_run_or_quarantine
 from sphcore.logs import step_logging
 from sphcore.post.config import PostConfig
 from sphcore.post.fields import process_case
@@ -12,13 +12,8 @@ from sphcore.reference import load_reference
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"fields {sm.wildcards.scheme}/{sm.wildcards.case}") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
-    try:
-        run = read_run(sm.input.run)
-    except DamagedFile as err:
-        # move it aside: its simulate job is then planned again, the DAG never looks complete
-        aside = quarantine(sm.input.run)
-        raise DamagedFile(f"{err}. Moved it to {aside}; `snakemake -j2 all` reruns the case.") \
-            from None
+    # a damaged run file is moved aside: its simulate job is then planned again
+    run = read_run_or_quarantine(sm.input.run)
     reference = load_reference(sm.input.reference)
     metrics = process_case(run, reference.velocity, config, sm.output.fields,
                            sm.output.profiles, sm.output.metrics, sm.output.series)
