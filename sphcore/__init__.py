@@ -25,7 +25,7 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
 
 # Numba's OpenMP layer (GNU libgomp here) keeps idle threads spinning at each parallel region's
 # barrier: with a few short regions per step, one core taken by another job made --threads 2
-# ten times slower than --threads 1 (benchmarks/loaded_threads.py). Passive waiting costs
-# nothing measurable on an idle machine; libgomp reads it when Numba starts its threads, and an
-# explicit setting is left alone.
+# ten times slower than --threads 1 (benchmarks/loaded_threads.py). Passive waiting costs about
+# 25 % at two threads on an idle machine (README, Performance); libgomp reads it when Numba
+# starts its threads, and an explicit setting (ACTIVE on a dedicated node) is left alone.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
