@@ -168,3 +168,20 @@ def get_final_targets():
         + ANIMATIONS
         + ["results/report/summary.html", "results/report/summary.pdf"]
     )
+
+
+def layout_files():
+    """Every initial layout of the study: each case's own, each relaxation's and packing's
+    final positions (the start of the _relaxed / _packed run)."""
+    out = []
+    for k in ALL_KEYS:
+        start = CASES.loc[k, "start"]
+        out.append({"layout": initial_file, "relaxed": relax_file,
+                    "packed": packed_file}[start](k))
+    return out
+
+
+def get_variant_json(wildcards):
+    base = scheme_params(config, wildcards.scheme)
+    n = int(CASES.loc[f"{wildcards.scheme}/{wildcards.case}", "n"])
+    return variant_params(base, wildcards.variant, n).to_json()

@@ -110,17 +110,6 @@ rule headline_figure:
         "../scripts/headline_figure.py"
 
 
-def layout_files():
-    """Every initial layout of the study: each case's own, each relaxation's and packing's
-    final positions (the start of the _relaxed / _packed run)."""
-    out = []
-    for k in ALL_KEYS:
-        start = CASES.loc[k, "start"]
-        out.append({"layout": initial_file, "relaxed": relax_file,
-                    "packed": packed_file}[start](k))
-    return out
-
-
 rule layout_quality:
     input:
         layouts=layout_files(),

@@ -12,12 +12,6 @@ wildcard_constraints:
     variant="|".join(SENSITIVITY_VARIANTS),
 
 
-def get_variant_json(wildcards):
-    base = scheme_params(config, wildcards.scheme)
-    n = int(CASES.loc[f"{wildcards.scheme}/{wildcards.case}", "n"])
-    return variant_params(base, wildcards.variant, n).to_json()
-
-
 rule simulate_variant:
     input:
         "results/runs/{scheme}/{case}/initial.h5",
