@@ -207,14 +207,12 @@ def case_from_params(params: dict) -> CaseSpec:
 
 
 def canonical(value: Any) -> Any:
-    """A params value in canonical form (keys sorted, floats normalised), so that a config
-    that only reorders keys or writes a number another way reruns nothing."""
+    """A params value in canonical form (mapping keys sorted, recursively), so that a config
+    that only reorders keys reruns nothing (YAML already reads 1e-6 and 1.0e-6 alike)."""
     if isinstance(value, dict):
         return {str(k): canonical(value[k]) for k in sorted(value, key=str)}
     if isinstance(value, list | tuple):
         return [canonical(v) for v in value]
-    if isinstance(value, float) and value.is_integer() and abs(value) < 2**53:
-        return float(value)
     return value
 
 

@@ -12,14 +12,22 @@ moves shrink with the residual; the descent stops when the largest move is below
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
 
+from ..io import prepare_output, read_run, write_run
+from ..records import STATUS_COMPLETE
+from ..schemes import get_scheme
 from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
+from ..solver.loop import RunResult
 from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows
+from .case import initial_particles, read_start, result_to_run_data
+
+log = logging.getLogger("sphcore")
 
 KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0)}  # id, support in h
 SKIN = 0.3  # Verlet skin for packing, in units of h
@@ -153,15 +161,7 @@ def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
     """Pack the layout of ``initial_file`` (a case's initial state) with the scheme's kernel and
     walls and write it as a zero-step run file (stage "packing") whose final positions start
     the ``_packed`` run; attributes say how the descent ended."""
-    import logging
 
-    from ..io import prepare_output, write_run
-    from ..records import STATUS_COMPLETE
-    from ..schemes import get_scheme
-    from ..solver.loop import RunResult
-    from .case import read_start, result_to_run_data
-
-    log = logging.getLogger("sphcore")
     out = prepare_output(out)
     src = read_start(initial_file)
     d = params.length / case.n
@@ -171,8 +171,6 @@ def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
     if not res.converged:
         log.warning("%s: packing stopped at the cap of %d iterations (largest move %.3g h)",
                     case.case_id, max_iterations, res.last_move_over_h)
-    from .case import initial_particles
-
     particles = initial_particles(case, params, res.x)
     scheme = get_scheme(params.scheme)
     result = RunResult(particles, 0, STATUS_COMPLETE,
@@ -193,8 +191,6 @@ def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
 def quality_row(path) -> tuple[dict[str, object], np.ndarray]:
     """One layout-quality table row (ids and the measures of ``layout_quality``) of a run
     file's final positions, and its nearest-neighbour distances / d."""
-    from ..io import read_run
-
     run = read_run(path, snapshots=False)
     a = run.attrs
     p = run.params

@@ -352,15 +352,14 @@ def process_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig,
     fields = compute_case(run, ref_velocity, config)
     metrics = case_metrics(fields)
     series = []
-    for st in series_states(run):
+    states = series_states(run)
+    for st in states:
         state = compute_case(run, ref_velocity, config, states=[st])
         state.meta["instant"] = st["instant"]
         series.append(state)
     if series_path is not None:
-        instants = [st["instant"] for st in series_states(run)]
-        rows = [{**case_metrics(state), "instant": k,
-                 "time_s": state.meta["averaged_times_s"][-1]}
-                for k, state in zip(instants, series, strict=True)]
+        rows = [{**case_metrics(state), "instant": state.meta["instant"],
+                 "time_s": state.meta["averaged_times_s"][-1]} for state in series]
         write_csv(pd.DataFrame(rows), series_path)
     write_fields(fields_path, fields, series)
     write_csv(profile_frame(fields), profiles_path)
