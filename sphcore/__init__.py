@@ -24,8 +24,11 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
         _sys.modules["numba"].config.CACHE_DIR = _os.environ["NUMBA_CACHE_DIR"]
 
 # Numba's OpenMP layer (GNU libgomp here) keeps idle threads spinning at each parallel region's
-# barrier: with a few short regions per step, one core taken by another job made --threads 2
-# ten times slower than --threads 1 (benchmarks/loaded_threads.py). Passive waiting costs about
-# 25 % at two threads on an idle machine (README, Performance); libgomp reads it when Numba
-# starts its threads, and an explicit setting (ACTIVE on a dedicated node) is left alone.
-_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# barrier (300,000 spins by default): with a few short regions per step, one core taken by another
+# job made --threads 2 ten times slower than --threads 1, while passive waiting (no spin) cost
+# 25 % at two threads on an idle machine. A short spin covers the gaps between one step's
+# regions and gives up quickly under load: at 80^2 it ran as fast as ACTIVE idle (1.73x one
+# thread) and 1.25x passive's time with a core taken (benchmarks/loaded_threads.py, README
+# Performance). libgomp reads it when Numba starts its threads; explicit settings are left alone.
+if "OMP_WAIT_POLICY" not in _os.environ and "GOMP_SPINCOUNT" not in _os.environ:
+    _os.environ["GOMP_SPINCOUNT"] = "10000"

@@ -59,3 +59,52 @@ def sensitivity_table(main: pd.DataFrame, variants: pd.DataFrame) -> pd.DataFram
         row["statuses"] = ", ".join(sorted(set(g["status"])))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+# "80^2 is worse" when the error (or noise) ratio 80^2/60^2 exceeds 1 by more than this margin
+WORSE_MARGIN = 0.10
+_METRICS = (("rms_abs_error_over_U", "field error"), ("profile_noise_over_U", "centreline noise"))
+
+
+def _ratio_text(value: float) -> str:
+    return "–" if not math.isfinite(value) else f"{value:.2f}"
+
+
+def sensitivity_findings(table: pd.DataFrame, margin: float = WORSE_MARGIN) -> list[str]:
+    """Plain sentences, one per scheme and metric, from ``sensitivity_table``'s rows: whether
+    "80² is worse than 60²" (ratio > 1 + margin) holds as in the main study (``baseline``) and
+    whether it survives each variant. A variant that changes a baseline "worse" into "not
+    worse" for every layout says the effect belongs to the changed parameter."""
+    out: list[str] = []
+    for scheme, rows in table.groupby("scheme", sort=False):
+        for metric, label in _METRICS:
+            column = f"{metric}_ratio_80_60"
+            if column not in rows:
+                continue
+            base = rows[rows["variant"] == "baseline"].set_index("distribution")[column]
+            if base.empty:
+                continue
+            worse = {d: float(v) > 1 + margin for d, v in base.items()}
+            parts = [f"{d} {_ratio_text(float(v))}" for d, v in base.items()]
+            sentence = (f"Under {scheme}, the {label} ratio 80²/60² is "
+                        + ", ".join(parts) + " in the main study")
+            clauses = []
+            for _, g in rows[rows["variant"] != "baseline"].groupby("variant", sort=False):
+                ratios = g.set_index("distribution")[column]
+                shown = ", ".join(f"{d} {_ratio_text(float(v))}" for d, v in ratios.items())
+                if not any(worse.values()):
+                    clauses.append(f"{shown} with {g['change'].iloc[0]}")
+                    continue
+                gone = [d for d, w in worse.items() if w and d in ratios
+                        and math.isfinite(ratios[d]) and ratios[d] <= 1 + margin]
+                kept = [d for d, w in worse.items() if w and d not in gone]
+                verdict = ("80² is no longer worse" if not kept else
+                           "80² stays worse" if not gone else
+                           f"80² is no longer worse for {', '.join(gone)} only")
+                clauses.append(f"{shown} with {g['change'].iloc[0]} ({verdict})")
+            if not any(worse.values()):
+                sentence += ": 80² is not worse"
+            if clauses:
+                sentence += "; " + "; ".join(clauses)
+            out.append(sentence + ".")
+    return out

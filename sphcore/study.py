@@ -9,11 +9,13 @@ import copy
 import math
 import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import jsonschema
-import pandas as pd
 import yaml
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 from .params import SCHEMES, CaseSpec, SchemeParams, TVFParams, params_from_dict
 
@@ -189,6 +191,8 @@ def case_table(config: dict) -> pd.DataFrame:
                             rows.append(dict(key=f"{scheme}/{base}_{start}",
                                              case_id=f"{base}_{start}", **common, start=start,
                                              relaxed=start == "relaxed", parent=base))
+    import pandas as pd  # here, not at module level: the CLI imports this module for its help
+
     return pd.DataFrame(rows).set_index("key", drop=False)
 
 

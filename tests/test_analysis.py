@@ -17,6 +17,7 @@ from sphcore.cavity.layouts import pseudorandom_layout, random_layout, regular_l
 from sphcore.cavity.walls import line_walls as wall_particles
 from sphcore.io import RunData, read_run
 from sphcore.params import CaseSpec, SchemeParams
+from sphcore.post.study_tables import seed_summary
 
 
 def linear(points: np.ndarray) -> np.ndarray:
@@ -229,27 +230,27 @@ def test_kinetic_energy_window_and_loglog_slope():
 
 
 def test_summary_std_is_nan_with_one_seed_and_finite_with_two():
-    rows = [{"case_id": f"regular_20_s{s}", "distribution": "regular", "n": 20, "seed": s,
-             "relaxed": False, "status": "complete", "rms_abs_error_over_U": e}
-            for s, e in ((1, 0.1), (2, 0.3))]
-    rows.append({"case_id": "random_20", "distribution": "random", "n": 20, "seed": 1,
-                 "relaxed": False, "status": "complete", "rms_abs_error_over_U": 0.5})
-    out = A.metrics_summary(pd.DataFrame(rows))
+    rows = [{"scheme": "paper", "case_id": f"regular_20_s{s}", "distribution": "regular",
+             "n": 20, "seed": s, "relaxed": False, "status": "complete",
+             "rms_abs_error_over_U": e} for s, e in ((1, 0.1), (2, 0.3))]
+    rows.append({"scheme": "paper", "case_id": "random_20", "distribution": "random", "n": 20,
+                 "seed": 1, "relaxed": False, "status": "complete", "rms_abs_error_over_U": 0.5})
+    out = seed_summary(pd.DataFrame(rows))
     reg = out[out["distribution"] == "regular"].iloc[0]
     assert reg["n_seeds"] == 2 and reg["rms_abs_error_over_U_mean"] == pytest.approx(0.2)
     assert reg["rms_abs_error_over_U_std"] == pytest.approx(np.std([0.1, 0.3], ddof=1))
     assert math.isnan(out[out["distribution"] == "random"].iloc[0]["rms_abs_error_over_U_std"])
-    assert list(A.metrics_summary(pd.DataFrame()).columns)[:3] == ["distribution", "n",
-                                                                   "relaxed"]
 
 
-def test_summary_statistics_leave_diverged_runs_out():
-    rows = [{"case_id": f"random_80_s{s}", "distribution": "random", "n": 80, "seed": s,
-             "relaxed": False, "status": st, "rms_abs_error_over_U": e}
+def test_summary_statistics_leave_diverged_runs_out_and_count_them():
+    rows = [{"scheme": "paper", "case_id": f"random_80_s{s}", "distribution": "random", "n": 80,
+             "seed": s, "relaxed": False, "status": st, "rms_abs_error_over_U": e}
             for s, st, e in ((1, "complete", 0.1), (2, "diverged", 50.0), (3, "complete", 0.3))]
-    row = A.metrics_summary(pd.DataFrame(rows)).iloc[0]
+    row = seed_summary(pd.DataFrame(rows)).iloc[0]
     assert row["n_seeds"] == 3 and row["n_complete"] == 2
     assert row["rms_abs_error_over_U_mean"] == pytest.approx(0.2)
+    assert row["divergence_rate"] == pytest.approx(1 / 3)
+    assert row["divergence_lo"] < 1 / 3 < row["divergence_hi"]
 
 
 # --------------------------------------------------------------------------------------------

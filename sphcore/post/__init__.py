@@ -20,7 +20,7 @@ _PUBLIC = {
     "fields": ("FIELDS_FORMAT", "UNITS", "CaseFields", "compute_case", "process_case",
                "read_fields", "write_fields"),
     "metrics": ("case_history_curve", "case_metrics", "history_curve", "kinetic_energy_window",
-                "loglog_slope", "metrics_summary", "min_pair_distance", "read_metrics",
+                "loglog_slope", "min_pair_distance", "read_metrics",
                 "sort_cases"),
     "verdicts": ("CLAIMS", "ERROR_MEASURES", "NOISE", "PRIMARY_ERROR", "evaluate",
                  "evaluate_per_scheme"),

@@ -166,32 +166,6 @@ def sort_cases(df: pd.DataFrame) -> pd.DataFrame:
     return df.reset_index(drop=True)
 
 
-def metrics_summary(metrics: pd.DataFrame) -> pd.DataFrame:
-    """Mean and sample std (ddof = 1; NaN with a single seed) of every numeric metric per
-    (scheme, distribution, n, relaxed) over the complete runs, with ``n_seeds`` (all runs)
-    and ``n_complete``. Columns ``{m}_mean``, ``{m}_std``."""
-    keys = (["scheme"] if "scheme" in metrics else []) + ["distribution", "n", "relaxed"] + \
-        (["start"] if "start" in metrics else [])
-    if metrics.empty:
-        return pd.DataFrame(columns=[*keys, "n_seeds", "n_complete"])
-    skip = set(ID_COLUMNS) | {"status"}
-    numeric = [c for c in metrics.columns
-               if c not in skip and pd.api.types.is_numeric_dtype(metrics[c])]
-    g = metrics.groupby(keys, sort=False)
-    out = g.size().rename("n_seeds").to_frame()
-    status = metrics["status"] if "status" in metrics else pd.Series("complete",
-                                                                     index=metrics.index)
-    out["n_complete"] = (status == "complete").groupby([metrics[k] for k in keys],
-                                                       sort=False).sum()
-    # a diverged run's last state says nothing about the flow: statistics over complete runs
-    done = metrics[status == "complete"].groupby(keys, sort=False)
-    mean = done[numeric].mean().add_suffix("_mean")
-    std = done[numeric].std(ddof=1).add_suffix("_std")
-    cols = [c for m in numeric for c in (f"{m}_mean", f"{m}_std")]
-    out = pd.concat([out, mean, std], axis=1)[["n_seeds", "n_complete", *cols]]
-    return sort_cases(out.reset_index().assign(seed=0)).drop(columns="seed")
-
-
 def loglog_slope(n: Sequence[float], error: Sequence[float]) -> float:
     """Least-squares slope of log(error) against log(n) over finite positive pairs (NaN if
     fewer than two)."""

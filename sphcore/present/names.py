@@ -18,6 +18,8 @@ HEADLINE_NAMES = ("fig_schemes", "fig_over_time")
 STRIP_NAME = "particles_strip"
 # Nearest-neighbour distances of every initial layout: results/figures/fig_layout_quality.png.
 LAYOUT_QUALITY_NAME = "fig_layout_quality"
+# The sensitivity studies (a separate target): results/sensitivity/fig_sensitivity.png.
+SENSITIVITY_NAME = "fig_sensitivity"
 
 
 # Each caption first names what the figure shows (quantity, axes, arrangement), then what to
@@ -52,6 +54,15 @@ CAPTIONS: dict[str, str] = {
         "pseudo-random, random and the relaxed and packed starts (dashed). Look at how many "
         "close pairs (distance well below 1) the random start has, and whether relaxation or "
         "packing removes them."
+    ),
+    "fig_sensitivity": (
+        "Ratio of the 80² value to the 60² value of the field error (left) and of the "
+        "centreline noise (right) as horizontal bars, one per layout (regular, random) and "
+        "variant: the "
+        "main study and, for paper, dt halved (XSPH per step unchanged) and dt and ε_X halved; "
+        "for tvf, c0 × 0.5 and × 2 around auto. Right of the line at 1, 80² is worse than 60². "
+        "Look at whether the paper scheme's ratios above 1 fall to 1 once dt is halved with "
+        "XSPH's smoothing per unit time kept."
     ),
     "fig1_initial": (
         "Initial fluid particles (blue) and wall particles (red, lid orange), top to bottom "
@@ -115,6 +126,7 @@ FIGURE_SUBJECTS: dict[str, tuple[str, ...]] = {
     "fig_over_time": ("field error", "noise", "time", "layout", "scheme"),
     "particles_strip": ("particles", "instants", "layout", "60²"),
     "fig_layout_quality": ("nearest-neighbour distance", "initial layouts", "scheme"),
+    "fig_sensitivity": ("ratio", "80²", "60²", "field error", "noise", "variant"),
     "fig1_initial": ("initial", "particles", "20²", "80²"),
     "fig2_abs_error": ("absolute error", "velocity magnitude", "final time"),
     "fig3_rel_error": ("relative error", "velocity magnitude"),

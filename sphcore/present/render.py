@@ -18,6 +18,7 @@ from .names import CAPTIONS
 from .provenance import provenance_section
 from .report_answer import answer_section, post_config, without_n
 from .report_layout import layout_problems, page_facts
+from .report_sensitivity import sensitivity_section
 from .report_tables import case_groups, metrics_table
 from .sections import (
     LITERATURE,
@@ -49,8 +50,9 @@ SECTION_TITLES = {
     "schemes": "6 The two schemes and the study",
     "reference": "7 Reference solution",
     "figures": "8 The paper's figures, per scheme",
-    "relaxation": "9 Pre-relaxation",
-    "performance": "10 Performance",
+    "relaxation": "9 Pre-relaxation and packed starts",
+    "sensitivity": "10 Sensitivity: time step and sound speed",
+    "performance": "11 Performance",
     "appendix": "A Provenance and configuration",
 }
 
@@ -111,6 +113,7 @@ def gather(
     config_files: Sequence[PathLike] = (),
     benchmarks_dir: PathLike | None = None,
     repo_dir: PathLike | None = ROOT,
+    sensitivity: PathLike | None = None,
 ) -> dict[str, Any]:
     """Read every input and return the template context (plain data, already formatted).
 
@@ -119,7 +122,9 @@ def gather(
     results/animations/{scheme}/{case}.gif; ``relax_files`` maps "{scheme}/{case}" to a
     relaxation run file (a plain list takes both from the path). ``metrics_over_time``
     lets the report re-judge the claims without the 80² runs. ``benchmarks_dir`` defaults
-    to the ``report.benchmarks_dir`` key, relative to ``repo_dir``.
+    to the ``report.benchmarks_dir`` key, relative to ``repo_dir``. ``sensitivity`` is
+    results/sensitivity/sensitivity.csv where the sensitivity studies were run (its figure
+    comes as ``figures["fig_sensitivity"]``); without it the section says how to run them.
 
     Every input except the metrics table may be missing: a missing piece becomes a note in
     the report, never an exception, so that a small test configuration still gets a report."""
@@ -198,6 +203,7 @@ def gather(
         "bias": bias_context(groups, schemes, cfg),
         "n_seeds": n_seeds,
         "relaxation": relaxation,
+        "sensitivity": sensitivity_section(sensitivity, notes),
         "performance": performance_section(metrics_df, schemes, benchmarks_dir),
         "provenance": provenance_section(config, config_files, repo_dir,
                                          annotated_yaml(config, schema) if config else None,

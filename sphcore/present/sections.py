@@ -32,6 +32,7 @@ from .names import (
     LAYOUT_QUALITY_NAME,
     MAIN_FIGURES,
     REFERENCE_FIGURE,
+    SENSITIVITY_NAME,
     STRIP_NAME,
 )
 from .report_tables import LAYOUT_NAMES, SCHEME_TITLES
@@ -217,8 +218,16 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
                    "caption": captions.get(LAYOUT_QUALITY_NAME, ""),
                    **_png_entry(figures[LAYOUT_QUALITY_NAME], LAYOUT_QUALITY_NAME, notes,
                                 LAYOUT_QUALITY_NAME)}
+    sensitivity = None
+    if figures.get(SENSITIVITY_NAME) is not None:
+        number += 1
+        sensitivity = {"name": SENSITIVITY_NAME, "number": f"Figure {number}",
+                       "caption": captions.get(SENSITIVITY_NAME, ""),
+                       **_png_entry(figures[SENSITIVITY_NAME], SENSITIVITY_NAME, notes,
+                                    SENSITIVITY_NAME)}
     return {"headline": headline, "particles": particles, "per_scheme": per_scheme,
-            "reference": reference, "quality": quality, "subjects": FIGURE_SUBJECTS}
+            "reference": reference, "quality": quality, "sensitivity": sensitivity,
+            "subjects": FIGURE_SUBJECTS}
 
 
 def _relax_row(path: PathLike, notes: list[str], label: str) -> dict[str, Any] | None:

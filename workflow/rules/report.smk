@@ -21,6 +21,11 @@ REPORT_LAYOUT_QUALITY = (
     ["results/figures/fig_layout_quality.png"]
     if any(r.name == "layout_quality" for r in workflow.rules) else []
 )
+# The sensitivity studies are a separate target (`snakemake sensitivity`); once their table
+# exists it is an input here, so the next `all` adds the section and keeps it current.
+REPORT_SENSITIVITY = [p for p in ("results/sensitivity/sensitivity.csv",
+                                  "results/sensitivity/fig_sensitivity.png")
+                      if Path(p).exists()]
 REPORT_STRIPS = (
     [f"results/figures/{scheme}/particles_strip.png" for scheme in SCHEMES]
     if config["postprocessing"]["animations"] else []
@@ -43,6 +48,7 @@ rule report:
         strips=REPORT_STRIPS,
         animations=REPORT_ANIMATIONS,
         layout_quality=REPORT_LAYOUT_QUALITY,
+        sensitivity=REPORT_SENSITIVITY,
         reference="results/reference/summary.json",
         relax=[relax_file(key) for key in RELAXED_KEYS],
     output:

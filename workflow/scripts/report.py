@@ -28,13 +28,15 @@ def main(smk: Any) -> None:
                         format="%(asctime)s %(levelname)s %(message)s")
     log = logging.getLogger("report")
     per_scheme = _paths(smk.input.figures) + _paths(getattr(smk.input, "strips", None))
+    sensitivity = _paths(getattr(smk.input, "sensitivity", None))
     try:
         context = render_report(
             smk.input.metrics,
             smk.input.claims,
             {f"{Path(p).parent.name}/{Path(p).stem}": p for p in per_scheme}
             | {Path(p).stem: p for p in _paths(smk.input.headline)
-               + _paths(getattr(smk.input, "layout_quality", None))},
+               + _paths(getattr(smk.input, "layout_quality", None))
+               + [p for p in sensitivity if p.endswith(".png")]},
             smk.input.reference,
             smk.output.html,
             smk.output.pdf,
@@ -46,6 +48,7 @@ def main(smk: Any) -> None:
             relax_files=_paths(smk.input.relax),
             config_files=smk.config.get("_config_files", []),
             repo_dir=Path.cwd(),
+            sensitivity=next((p for p in sensitivity if p.endswith(".csv")), None),
         )
     except (OSError, ValueError) as exc:
         log.error("report failed: %s", exc)
