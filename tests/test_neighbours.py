@@ -84,9 +84,9 @@ def test_coincident_particles_are_neighbours() -> None:
 
 # --- the solver's Verlet bookkeeping over a run long enough to rebuild ------------------------
 #
-# The schemes keep Verlet candidate rows (radius support + 0.15h) and must rebuild them once a
-# particle has moved 0.075h; whatever the bookkeeping, the pairs each evaluation sums over are by
-# definition every pair closer than the support at that evaluation's positions.
+# The schemes keep Verlet candidate rows (radius support + 0.15h) and must rebuild them once the
+# two largest displacements add up to 0.15h; whatever the bookkeeping, the pairs each evaluation
+# sums over are by definition every pair closer than the support at that evaluation's positions.
 
 
 def _stepper(scheme_name: str, n: int = 20, seed: int = 3):
@@ -115,7 +115,7 @@ def _used_pairs(stepper) -> set[tuple[int, int]]:
 @pytest.mark.parametrize("scheme_name, steps, support", [("paper", 1000, 2.0), ("tvf", 50, 3.0)])
 def test_scheme_sums_over_exactly_the_pairs_within_the_support_after_particles_moved(
         scheme_name: str, steps: int, support: float) -> None:
-    """A random 20^2 layout run until particles have moved far beyond the skin/2 = 0.075h that
+    """A random 20^2 layout run until particles have moved far beyond the skin = 0.15h that
     forces a rebuild (paper: 1000 steps of 2e-5 s, the background pressure spreads the random
     layout, max displacement 0.66h; tvf: 50 auto steps, the violent random start moves them
     2.3h): the pairs of the last evaluation are every pair with r < support at its positions."""
@@ -132,7 +132,7 @@ def test_scheme_sums_over_exactly_the_pairs_within_the_support_after_particles_m
         x_eval = parts.x.copy()
     h = parts.h
     moved = np.linalg.norm(x_eval - x_start, axis=1).max()
-    assert moved > 4 * 0.075 * h, "the run must be long enough to need several rebuilds"
+    assert moved > 4 * 0.15 * h, "the run must be long enough to need several rebuilds"
     radius = support * h
     want = brute_pairs(x_eval, radius)
     if scheme_name == "tvf":  # TVF.md: a pair at r = 0 contributes nothing (none here anyway)
@@ -162,3 +162,29 @@ def test_run_equals_the_same_run_with_rows_rebuilt_every_step(scheme_name: str,
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.v, b.v)
     np.testing.assert_array_equal(a.rho, b.rho)
+
+
+def test_rows_are_rebuilt_exactly_when_the_two_largest_displacements_reach_the_skin() -> None:
+    """Step by step through a violent tvf random start (20^2): after every evaluation the rows
+    hold every pair within the support (brute force), and they were rebuilt at that evaluation
+    exactly when the two largest fluid displacements since the previous build summed to at
+    least the skin (0.15h): never later (pairs would be missed), never earlier (wasted work)."""
+    scheme, stepper, parts = _stepper("tvf")
+    h = parts.h
+    skin = 0.15 * h
+    nf = parts.n_fluid
+    _advance(stepper, True, 1)
+    rebuilds = 0
+    for _ in range(40):
+        xref = stepper.rows.xref[:nf].copy()
+        _advance(stepper, False, 1)
+        d = np.sort(np.linalg.norm(parts.x[:nf] - xref, axis=1))
+        rebuilt = not np.array_equal(stepper.rows.xref[:nf], xref)
+        assert rebuilt == (d[-1] + d[-2] >= skin), (d[-1], d[-2], rebuilt)
+        rebuilds += rebuilt
+        want = {(i, j) for i, j in brute_pairs(parts.x, 3.0 * h)}
+        got = _used_pairs(stepper)
+        got_c = off_boundary(got, parts.x, 3.0 * h)
+        want_c = off_boundary(want, parts.x, 3.0 * h)
+        assert got_c == want_c
+    assert 3 <= rebuilds < 40, f"{rebuilds} rebuilds: the test must see both outcomes"

@@ -21,8 +21,9 @@ from numba import njit, prange
 
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+from ..solver.row_blocks import ROW_BLOCK, block_end, gather_separations, n_blocks
 
-SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin, rebuilt after skin/2
+SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin (solver.neighbours)
 
 # The constants of one run (SI); a namedtuple so the compiled loops take them by name.
 PaperConstants = namedtuple("PaperConstants", [
@@ -93,36 +94,47 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin, 
     cnt, W_ij [1/m^2], grad_i W_ij [1/m^3]) and stores each fluid particle's nearest fluid
     neighbour within 2h [m] (inf if none) in dmin. (The parallel passes take arrays, not the
     namedtuple: Numba's parfors lost writes to a tuple member's 1-D array, measured.)
+    Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums.
     """
     radius = 2.0 * h
     inv_h = 1.0 / h
     sigma = cubic_sigma(h)
     w0 = cubic_w(0.0, h)
-    for i in prange(x.shape[0]):
-        num = mass[i] * w0
-        den = vol_old[i] * w0
-        near = math.inf
-        xi = x[i, 0]
-        yi = x[i, 1]
-        k = 0
-        for c in range(ncand[i]):
-            j = cand[i, c]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            wij, f = cubic_pair(r, radius, inv_h, sigma)
-            num += mass[j] * wij
-            den += vol_old[j] * wij
-            near = min(near, r if (j < n_fluid and r < radius) else math.inf)
-            # branch-free compaction: always write, advance only for a real pair
-            nbr[i, k] = j
-            w[i, k] = wij
-            gx[i, k] = f * dx
-            gy[i, k] = f * dy
-            k += r < radius
-        cnt[i] = k
-        rho_new[i] = num / den
-        dmin[i] = near
+    n = x.shape[0]
+    cap = cand.shape[1]
+    for b in prange(n_blocks(n)):
+        dxs = np.empty(cap)
+        dys = np.empty(cap)
+        rs = np.empty(cap)
+        ws = np.empty(cap)
+        fs = np.empty(cap)
+        for i in range(b * ROW_BLOCK, block_end(b, n)):
+            m = ncand[i]
+            gather_separations(x, cand, i, m, dxs, dys)
+            for c in range(m):  # vectorised
+                r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
+                rs[c] = r
+                ws[c], fs[c] = cubic_pair(r, radius, inv_h, sigma)
+            num = mass[i] * w0
+            den = vol_old[i] * w0
+            near = math.inf
+            k = 0
+            for c in range(m):
+                j = cand[i, c]
+                r = rs[c]
+                wij = ws[c]
+                num += mass[j] * wij
+                den += vol_old[j] * wij
+                near = min(near, r if (j < n_fluid and r < radius) else math.inf)
+                # branch-free compaction: always write, advance only for a real pair
+                nbr[i, k] = j
+                w[i, k] = wij
+                gx[i, k] = fs[c] * dxs[c]
+                gy[i, k] = fs[c] * dys[c]
+                k += r < radius
+            cnt[i] = k
+            rho_new[i] = num / den
+            dmin[i] = near
 
 
 @njit(cache=True, parallel=True)

@@ -13,10 +13,12 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+import numpy as np
 from numba import njit, prange
 
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+from ..solver.row_blocks import ROW_BLOCK, block_end, gather_separations, n_blocks
 
 SKIN = 0.15  # Verlet skin in units of h
 
@@ -85,37 +87,49 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                  gx, gy):
     """Density and volume: V_i = 1 / sum_j W_ij over all particles (self included) [m^2]; fluid
     rho = m/V [kg/m^3] and p from the EOS. Filters the candidates to the pairs 0 < r < 3h,
-    storing j, W_ij and grad_i W_ij; dmin = nearest fluid neighbour of each fluid particle [m]."""
+    storing j, W_ij and grad_i W_ij; dmin = nearest fluid neighbour of each fluid particle [m].
+    Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums."""
     radius = QUINTIC_SUPPORT * h
     inv_h = 1.0 / h
     sigma = quintic_sigma(h)
     w0 = quintic_w(0.0, h)
-    for i in prange(x.shape[0]):
-        total = w0
-        near = math.inf
-        xi = x[i, 0]
-        yi = x[i, 1]
-        k = 0
-        for c in range(ncand[i]):
-            j = cand[i, c]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            wij, f = quintic_pair(r, radius, inv_h, sigma)
-            total += wij
-            keep = 0.0 < r < radius
-            near = min(near, r if (j < n_fluid and keep) else math.inf)
-            nbr[i, k] = j
-            w[i, k] = wij
-            gx[i, k] = f * dx
-            gy[i, k] = f * dy
-            k += keep
-        cnt[i] = k
-        vol[i] = 1.0 / total
-        if i < n_fluid:
-            rho[i] = mass / vol[i]
-            p[i] = equation_of_state(c0, rho0, rho[i])
-        dmin[i] = near
+    n = x.shape[0]
+    cap = cand.shape[1]
+    for b in prange(n_blocks(n)):
+        dxs = np.empty(cap)
+        dys = np.empty(cap)
+        rs = np.empty(cap)
+        ws = np.empty(cap)
+        fs = np.empty(cap)
+        for i in range(b * ROW_BLOCK, block_end(b, n)):
+            m = ncand[i]
+            gather_separations(x, cand, i, m, dxs, dys)
+            for c in range(m):  # vectorised
+                r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
+                rs[c] = r
+                ws[c], fs[c] = quintic_pair(r, radius, inv_h, sigma)
+            total = w0
+            near = math.inf
+            k = 0
+            for c in range(m):
+                j = cand[i, c]
+                r = rs[c]
+                wij = ws[c]
+                total += wij
+                keep = 0.0 < r < radius
+                near = min(near, r if (j < n_fluid and keep) else math.inf)
+                # branch-free compaction: always write, advance only for a real pair
+                nbr[i, k] = j
+                w[i, k] = wij
+                gx[i, k] = fs[c] * dxs[c]
+                gy[i, k] = fs[c] * dys[c]
+                k += keep
+            cnt[i] = k
+            vol[i] = 1.0 / total
+            if i < n_fluid:
+                rho[i] = mass / vol[i]
+                p[i] = equation_of_state(c0, rho0, rho[i])
+            dmin[i] = near
 
 
 @njit(cache=True, parallel=True)

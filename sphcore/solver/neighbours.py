@@ -6,7 +6,8 @@ layout, the thread count or when the list was built (the order in which the book
 accumulates into particle i). Rows have a fixed capacity that grows when a row overflows.
 
 For time stepping, ``refresh_verlet_rows`` keeps Verlet candidate rows (radius = support +
-skin) and rebuilds them when a fluid particle has moved more than skin/2 since the last build;
+skin) and rebuilds them when the two largest fluid displacements since the last build add up to
+the skin;
 a scheme filters them to the exact r < support pairs every evaluation and stores each pair's
 kernel values once in ``PairRows``, so its pairs are exactly those of a fresh search.
 """
@@ -144,16 +145,24 @@ def new_pair_rows(n: int, cap: int) -> PairRows:
 @njit(cache=True)
 def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float,
                         rows: VerletRows) -> VerletRows:
-    """(Re)build the candidate rows (radius support + skin [m]) when a fluid particle moved more
-    than skin/2 since the last build, so that they always hold every pair closer than the
-    support; returns the rows, enlarged when a row outgrew them. Walls never move."""
-    moved = 0.0
+    """(Re)build the candidate rows (radius support + skin [m]) when the two largest
+    displacements of fluid particles since the last build add up to the skin: a pair's
+    distance changes by at most the sum of its two displacements, so the rows always hold
+    every pair closer than the support. (Twice the largest, the usual test, rebuilt random
+    layouts twice as often: their fastest particle sits alone in a lid corner.) Returns the
+    rows, enlarged when a row outgrew them. Walls never move."""
+    first = 0.0  # the largest and second largest squared displacements
+    second = 0.0
     xref = rows.xref
     for i in range(n_fluid):
         d2 = (x[i, 0] - xref[i, 0]) ** 2 + (x[i, 1] - xref[i, 1]) ** 2
-        if not d2 <= moved:  # also true for nan (never built)
-            moved = d2
-    if math.sqrt(moved) < 0.5 * skin:
+        if not d2 <= second:  # also true for nan (never built)
+            if not d2 <= first:
+                second = first
+                first = d2
+            else:
+                second = d2
+    if math.sqrt(first) + math.sqrt(second) < skin:
         return rows
     nt = x.shape[0]
     lo = 0.0

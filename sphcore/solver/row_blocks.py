@@ -1,0 +1,39 @@
+"""Blocked row loops: the density passes of both schemes split each particle's candidate row
+into a gather loop (separations x_i - x_j into contiguous scratch), a loop of pure arithmetic
+that the compiler vectorises (sqrt, the kernel with its division: 8 doubles at a time with
+AVX-512) and the compaction to the exact pairs. Fused in one loop the kernel ran one pair at a
+time: the split pass is 1.7x faster and gives the same bits (IEEE sqrt, +, x, / are exact
+per element whatever the vector width, and no sum changes order).
+
+Particles are taken in blocks of ROW_BLOCK so that each block allocates its scratch once; a
+particle's result does not depend on its block or thread.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+ROW_BLOCK = 64  # particles per block of a blocked pass
+
+
+@njit(cache=True, inline="always")
+def n_blocks(n: int) -> int:
+    """Blocks of ROW_BLOCK particles covering n particles."""
+    return (n + ROW_BLOCK - 1) // ROW_BLOCK
+
+
+@njit(cache=True, inline="always")
+def block_end(b: int, n: int) -> int:
+    """One past the last particle of block b (the first is b * ROW_BLOCK)."""
+    return min(n, (b + 1) * ROW_BLOCK)
+
+
+@njit(cache=True, inline="always")
+def gather_separations(x, cand, i, m, dxs, dys) -> None:
+    """dxs[c], dys[c] = x_i - x_j for the first m candidates j = cand[i, c] [m]."""
+    xi = x[i, 0]
+    yi = x[i, 1]
+    for c in range(m):
+        j = cand[i, c]
+        dxs[c] = xi - x[j, 0]
+        dys[c] = yi - x[j, 1]
