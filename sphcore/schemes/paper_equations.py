@@ -84,11 +84,13 @@ def lennard_jones_factor(r: float, r0: float, wall_d: float, p1: int, p2: int) -
 # --- the passes --------------------------------------------------------------------------
 
 @njit(cache=True, parallel=True)
-def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin, nbr, cnt, w,
-                      gx, gy):
+def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new, p, vol_new, dmin,
+                      nbr, cnt, w, gx, gy):
     """Density (normalised summation) for fluid and walls alike [kg/m^3]:
     rho_i = (m_i W_ii + sum m_j W_ij) / ((m_i/rho_i) W_ii + sum (m_j/rho_j) W_ij), with the
-    densities of the previous evaluation (vol_old = m/rho_old).
+    densities of the previous evaluation (vol_old = m/rho_old); then p_i from the equation of
+    state (sound speed ``sound``) and vol_new = m/rho_i for the later passes (own entries
+    only: this pass reads neither).
 
     Also filters the candidate rows to the pairs with r < 2h into the PairRows arrays (nbr,
     cnt, W_ij [1/m^2], grad_i W_ij [1/m^3]) and stores each fluid particle's nearest fluid
@@ -134,13 +136,16 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, rho_new, dmin, 
                 k += r < radius
             cnt[i] = k
             rho_new[i] = num / den
+            p[i] = equation_of_state(sound, rho_new[i])
+            vol_new[i] = mass[i] / rho_new[i]
             dmin[i] = near
 
 
 @njit(cache=True, parallel=True)
-def strain_rate(nbr, cnt, gx, gy, vol, v, eps):
+def strain_rate(nbr, cnt, gx, gy, vol, v, eta, rho, p, eps, pr2, tr2):
     """Viscous stress: eps_i^ab summed over the pairs [1/s], vol = m/rho with the new
-    densities; eps columns xx, xy, yy."""
+    densities; eps columns xx, xy, yy. Then each particle's pr2 = p/rho^2 and tr2 = tau/rho^2
+    with tau = eta eps, which the force pass reads for every neighbour."""
     for i in prange(nbr.shape[0]):
         exx = 0.0
         exy = 0.0
@@ -157,6 +162,9 @@ def strain_rate(nbr, cnt, gx, gy, vol, v, eps):
         eps[i, 0] = exx
         eps[i, 1] = exy
         eps[i, 2] = eyy
+        pr2[i] = p[i] / rho[i] ** 2
+        for q in range(3):
+            tr2[i, q] = eta * eps[i, q] / rho[i] ** 2
 
 
 @njit(cache=True, parallel=True)
@@ -206,15 +214,16 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, 
 
 @njit(cache=True)
 def new_scratch(n: int) -> np.ndarray:
-    """Per-particle scratch (N, 6): m/rho, p/rho^2, tau/rho^2 (3 columns), nearest distance."""
-    return np.empty((n, 6))
+    """Per-particle scratch (N, 7): m/rho (old), p/rho^2, tau/rho^2 (3 columns), nearest
+    distance, m/rho (new)."""
+    return np.empty((n, 7))
 
 
 @njit(cache=True)
 def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     """One full evaluation at (x, v); updates rho and p in place, fills a, av, de, eps.
 
-    Walls reset -> density -> EOS for all -> strain rate -> fluid rates. Returns the Verlet
+    Walls reset -> density and EOS for all -> strain rate -> fluid rates. Returns the Verlet
     rows and pair rows (either possibly enlarged) and the minimum fluid-fluid distance [m].
     """
     nt = x.shape[0]
@@ -227,18 +236,12 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     pr2 = scratch[:, 1]
     tr2 = scratch[:, 2:5]
     dmin = scratch[:, 5]
+    vol_new = scratch[:, 6]
     for i in range(nt):
         vol[i] = mass[i] / rho[i]
     nbr, cnt, w, gx, gy = pairs
-    summation_density(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, mass, vol, rho, dmin, nbr, cnt,
-                      w, gx, gy)
-    for i in range(nt):
-        p[i] = equation_of_state(k_.c, rho[i])
-        vol[i] = mass[i] / rho[i]
-    strain_rate(nbr, cnt, gx, gy, vol, v, eps)
-    for i in range(nt):
-        pr2[i] = p[i] / rho[i] ** 2
-        for q in range(3):
-            tr2[i, q] = k_.eta * eps[i, q] / rho[i] ** 2
+    summation_density(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, mass, vol, k_.c, rho, p,
+                      vol_new, dmin, nbr, cnt, w, gx, gy)
+    strain_rate(nbr, cnt, gx, gy, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
     fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, de)
     return rows, pairs, dmin[:k_.n_fluid].min()
