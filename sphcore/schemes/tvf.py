@@ -77,6 +77,34 @@ def constants(state: Particles, params: TVFParams) -> TVFConstants:
         float(WALL_LAYERS * state.spacing))
 
 
+# The two checks that stop at the first bad particle are functions of their own: written as
+# loops with a `break` inside advance, whose rows and pairs (nine arrays) stay live across
+# them, Numba increfed and decrefed those arrays on every particle of the loop; that cost
+# 14 % of a tvf step at 80^2 (measured).
+@njit(cache=True)
+def check_positions(x, nf, lo, hi) -> tuple[int, int]:
+    """(fail code, first bad fluid particle) for non-finite positions or positions outside
+    [lo, hi]^2 [m]; (FAIL_NONE, -1) when all are good."""
+    for i in range(nf):
+        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])):
+            return FAIL_NONFINITE, i
+        if x[i, 0] < lo or x[i, 0] > hi or x[i, 1] < lo or x[i, 1] > hi:
+            return FAIL_LEFT, i
+    return FAIL_NONE, -1
+
+
+@njit(cache=True)
+def kick_and_check(u, a, half, nf) -> tuple[int, int]:
+    """u <- u + half a for the fluid (half = dt/2 [s]), stopping at the first non-finite
+    velocity: (fail code, particle), (FAIL_NONE, -1) when all are finite."""
+    for i in range(nf):
+        u[i, 0] += half * a[i, 0]
+        u[i, 1] += half * a[i, 1]
+        if not (math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])):
+            return FAIL_NONFINITE, i
+    return FAIL_NONE, -1
+
+
 @njit(cache=True)
 def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs, vol, dmin,
             u_ghost, stress):
@@ -105,27 +133,12 @@ def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs,
             ut[i, 1] = u[i, 1] + half * ab[i, 1]
             x[i, 0] += dt * ut[i, 0]  # 3. drift
             x[i, 1] += dt * ut[i, 1]
-        code = FAIL_NONE
-        bad = -1
         d = math.inf
-        for i in range(nf):
-            if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])):
-                code = FAIL_NONFINITE
-            elif x[i, 0] < lo or x[i, 0] > hi or x[i, 1] < lo or x[i, 1] > hi:
-                code = FAIL_LEFT
-            if code != FAIL_NONE:
-                bad = i
-                break
+        code, bad = check_positions(x, nf, lo, hi)
         if code == FAIL_NONE:
             rows, pairs, d = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
                                       stress, a, ab)  # 4.
-            for i in range(nf):
-                u[i, 0] += half * a[i, 0]  # 5. kick
-                u[i, 1] += half * a[i, 1]
-                if not (math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])):
-                    code = FAIL_NONFINITE
-                    bad = i
-                    break
+            code, bad = kick_and_check(u, a, half, nf)  # 5.
         if code != FAIL_NONE:
             x[:nf] = x_keep
             u[:nf] = u_keep
