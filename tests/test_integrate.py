@@ -12,10 +12,10 @@ import pytest
 import sphcore
 from sphcore.cavity.case import initial_particles, run_case
 from sphcore.io import read_run
-from sphcore.params import CaseSpec, SchemeParams
+from sphcore.params import CaseSpec, SchemeParams, TVFParams
 from sphcore.records import SimulationDiverged
 from sphcore.reference import solve_reference
-from sphcore.schemes import paper
+from sphcore.schemes import get_scheme, paper
 from sphcore.schemes import timestep_warnings as scheme_warnings
 from sphcore.schemes.paper import timestep_limits
 from sphcore.solver.loop import simulate
@@ -259,3 +259,21 @@ def test_run_file_layout(tmp_path) -> None:
     assert h["max_speed"][-1] == pytest.approx(np.hypot(vf[:, 0], vf[:, 1]).max(), rel=1e-12)
     np.testing.assert_allclose([h["rho_min"], h["rho_max"]], rho0, rtol=1e-12)
     assert (h["min_distance"] > 0).all() and (h["min_distance"] < 2 * d).all()
+
+
+@pytest.mark.parametrize("scheme_name, params", [
+    ("paper", SchemeParams(dt=1e-3, steps=50)),  # breaks at step 3
+    ("tvf", TVFParams(dt=2e-3, steps=50)),  # breaks at step 3
+])
+def test_a_diverged_run_keeps_exactly_the_state_after_its_last_good_step(scheme_name, params):
+    """An absurd dt breaks the run within a few steps; the state it keeps is bit for bit the
+    state of the same run stopped after its last good step (the failing step is undone)."""
+    scheme = get_scheme(scheme_name)
+    start = initial_particles(CaseSpec("random", 20), params)
+    broken = simulate(start, scheme, params, progress=False)
+    assert broken.status == "diverged" and 0 < broken.steps_done < 50
+    good = simulate(start, scheme, params, steps=broken.steps_done, progress=False)
+    assert good.status == "complete"
+    for name in ("x", "v", "rho", "p"):
+        np.testing.assert_array_equal(getattr(broken.particles, name),
+                                      getattr(good.particles, name), err_msg=name)
