@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 JOBS   ?= 2
 STAMP  := $(VENV)/.installed
 
-.PHONY: study test lint bench validate clean help
+.PHONY: study test lint bench validate sensitivity clean help
 
 help:
 	@echo "make study   create .venv, install, run the whole study (snakemake -j$(JOBS) all)"
@@ -13,6 +13,7 @@ help:
 	@echo "make lint    ruff check"
 	@echo "make bench   solver throughput benchmark"
 	@echo "make validate  tvf against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
+	@echo "make sensitivity  the sensitivity runs (dt, XSPH, c0), then the report with their section"
 
 $(BIN)/python:
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run 'make PYTHON=/path/to/python3.11 ...'"; exit 1; }
@@ -35,6 +36,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/throughput.py
+
+sensitivity: $(STAMP)
+	$(BIN)/snakemake -j$(JOBS) sensitivity
+	$(BIN)/snakemake -j$(JOBS) all
 
 validate: $(STAMP)
 	$(BIN)/python validation/validate_tvf.py

@@ -1,5 +1,6 @@
 """Solver throughput: particle-steps per second (fluid + wall particles) by scheme, resolution,
-layout and thread count, and how the time per step grows with N.
+layout and thread count, the speed-up of two threads, how the time per step grows with N and
+the solver's memory per particle.
 
     python benchmarks/throughput.py [--schemes paper tvf] [--steps 300] [--repeats 3]
         [--sizes 20 40 60 80 160]
@@ -53,7 +54,28 @@ def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
     total = state.n_total
     return {"scheme": scheme, "n": n, "distribution": distribution, "threads": threads,
             "particles": total, "seconds_per_step": best / steps,
-            "particle_steps_per_second": total * steps / best}
+            "particle_steps_per_second": total * steps / best,
+            "bytes_per_particle": solver_bytes(get_scheme(scheme).Stepper(state, params)) / total}
+
+
+def solver_bytes(stepper) -> int:
+    """Bytes of every array the solver holds during a run: the particles, the Verlet and pair
+    rows (at their starting capacity), the per-particle work arrays."""
+    seen: dict[int, int] = {}
+
+    def add(obj) -> None:
+        if isinstance(obj, np.ndarray):
+            base = obj if obj.base is None else obj.base
+            seen[id(base)] = base.nbytes
+        elif isinstance(obj, tuple):
+            for item in obj:
+                add(item)
+
+    for value in vars(stepper).values():
+        add(value)
+    for name in ("x", "v", "rho", "p", "e", "mass"):
+        add(getattr(stepper.state, name, None))
+    return sum(seen.values())
 
 
 def main() -> None:
@@ -68,7 +90,7 @@ def main() -> None:
     args = ap.parse_args()
     rows = []
     print(f"{'scheme':>6} {'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} "
-          f"{'Mpart-steps/s':>14}")
+          f"{'Mpart-steps/s':>14} {'B/particle':>10}")
     combos = [(s, t, d) for s in args.schemes for t in args.threads for d in args.distributions]
     for scheme, threads, dist in combos:
         for n in args.sizes:
@@ -76,7 +98,13 @@ def main() -> None:
             rows.append(r)
             print(f"{scheme:>6} {n:4d} {dist:>8} {threads:3d} {r['particles']:6d} "
                   f"{1e6 * r['seconds_per_step']:9.1f} "
-                  f"{r['particle_steps_per_second'] / 1e6:14.2f}", flush=True)
+                  f"{r['particle_steps_per_second'] / 1e6:14.2f} "
+                  f"{r['bytes_per_particle']:10.0f}", flush=True)
+    for scheme, dist, n in sorted({(r["scheme"], r["distribution"], r["n"]) for r in rows}):
+        t = {r["threads"]: r["seconds_per_step"] for r in rows
+             if (r["scheme"], r["distribution"], r["n"]) == (scheme, dist, n)}
+        if 1 in t and 2 in t:
+            print(f"2 threads / 1 thread: {t[1] / t[2]:.2f}x ({scheme}, {dist}, {n}^2)")
     for scheme, threads, dist in combos:
         sel = [r for r in rows if (r["scheme"], r["threads"], r["distribution"])
                == (scheme, threads, dist)]

@@ -89,6 +89,18 @@ def test_default_study_plan(tmp_path: Path) -> None:
     assert "report" not in sens and "animate" not in sens
 
 
+def test_existing_sensitivity_results_become_inputs_of_the_report(tmp_path: Path) -> None:
+    """Once the sensitivity table exists the report depends on it: `all` then plans the
+    sensitivity chain too (here: a table with nothing behind it, so all of it), and keeps the
+    report's section current."""
+    wd = make_workdir(tmp_path)
+    (wd / "results" / "sensitivity").mkdir(parents=True)
+    (wd / "results" / "sensitivity" / "sensitivity.csv").write_text("scheme\n")
+    jobs = planned_jobs(wd, "all")
+    assert jobs["sensitivity_table"] == 1 and jobs["simulate_variant"] == 16
+    assert jobs["report"] == 1
+
+
 def test_single_case_target_plans_only_that_case(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path)
     for scheme in SCHEMES:

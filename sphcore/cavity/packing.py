@@ -22,6 +22,7 @@ from numba import njit, prange
 from ..io import prepare_output, read_run, write_run
 from ..records import STATUS_COMPLETE
 from ..schemes import get_scheme
+from ..solver.compile_lock import first_compile
 from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
 from ..solver.loop import RunResult
 from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows
@@ -104,11 +105,13 @@ def pack(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float, kern
     kid = KERNELS[kernel][0]
     n_fluid = fluid_x.shape[0]
     x = np.ascontiguousarray(np.vstack([fluid_x, wall_x]), dtype=np.float64)
-    rows = new_verlet_rows(x.shape[0], 64)
     grad = np.zeros((n_fluid, 2))
     lo, hi = 0.5 * spacing, length - 0.5 * spacing
-    it, move, _ = _descend(x, n_fluid, float(h), kid, float(spacing * spacing), lo, hi,
-                           float(tolerance), int(max_iterations), rows, grad)
+    args = (n_fluid, float(h), kid, float(spacing * spacing), lo, hi, float(tolerance))
+    with first_compile("packing"):  # zero iterations: compiles or loads, changes nothing
+        rows = new_verlet_rows(x.shape[0], 64)
+        _descend(x, *args, 0, rows, grad)
+    it, move, _ = _descend(x, *args, int(max_iterations), rows, grad)
     return PackingResult(x[:n_fluid].copy(), int(it), float(move / h),
                          bool(move < tolerance * h))
 

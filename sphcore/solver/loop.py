@@ -9,6 +9,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
@@ -17,6 +18,7 @@ import numba
 import numpy as np
 
 from ..records import FAIL_NONE, FAIL_REASONS, HISTORY_FIELDS, STATUS_COMPLETE, STATUS_DIVERGED
+from .compile_lock import first_compile
 from .particles import Particles
 
 log = logging.getLogger("sphcore")
@@ -101,7 +103,8 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
     order = spatial_order(particles, scheme.KERNEL_SUPPORT * particles.h)
     state = particles.take(order)
     back = np.argsort(order)
-    stepper = scheme.Stepper(state, params)
+    with first_compile(f"{scheme.NAME}.Stepper"):
+        stepper = scheme.Stepper(state, params)
     hist = np.full((steps, len(HISTORY_FIELDS)), np.nan)
     hist[:, 0] = np.arange(1, steps + 1) * dt
     chunk = max(1, math.ceil(steps / 100))
@@ -114,7 +117,8 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
     code, bad = FAIL_NONE, -1
     t0 = time.perf_counter()
     for mark in sorted(marks):
-        did, code, bad = stepper.advance(done == 0, mark - done, hist[done:mark])
+        with first_compile(f"{scheme.NAME}.advance") if done == 0 else nullcontext():
+            did, code, bad = stepper.advance(done == 0, mark - done, hist[done:mark])
         done += did
         if code != FAIL_NONE:
             break

@@ -1,0 +1,48 @@
+"""The compile lock: processes take turns on their first use of compiled code, never after."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+CHILD = """
+import os, sys, time
+from sphcore.solver.compile_lock import first_compile
+with first_compile("entry"):
+    start = time.time()
+    time.sleep(float(sys.argv[1]))
+    end = time.time()
+with first_compile("entry"):  # the second use in a process does not take the lock
+    again = time.time()
+print(start, end, again)
+"""
+
+
+def test_first_uses_in_two_processes_do_not_overlap(tmp_path: Path) -> None:
+    env = {"NUMBA_CACHE_DIR": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    procs = [subprocess.Popen([sys.executable, "-c", CHILD, "1.0"], stdout=subprocess.PIPE,
+                              text=True, env=env) for _ in range(2)]
+    spans = []
+    for p in procs:
+        out, _ = p.communicate(timeout=120)
+        assert p.returncode == 0
+        spans.append([float(v) for v in out.split()])
+    (s1, e1, _), (s2, e2, _) = sorted(spans)
+    assert s2 >= e1 - 1e-3, f"the second process entered at {s2 - s1:.2f} s, before {e1 - s1:.2f}"
+    assert (tmp_path / ".compile.lock").exists()
+
+
+def test_a_second_use_in_the_same_process_does_not_wait(tmp_path: Path) -> None:
+    env = {"NUMBA_CACHE_DIR": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    holder = subprocess.Popen([sys.executable, "-c", CHILD, "3.0"], stdout=subprocess.PIPE,
+                              text=True, env=env)
+    time.sleep(1.0)  # the holder now has the lock for two more seconds
+    code = ("from sphcore.solver.compile_lock import _DONE, first_compile\n"
+            "import time\n_DONE.add('entry')\nt = time.time()\n"
+            "with first_compile('entry'):\n    print(time.time() - t)\n")
+    waited = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                  env=env, timeout=60, check=True).stdout)
+    holder.communicate(timeout=60)
+    assert waited < 0.5
