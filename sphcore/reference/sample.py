@@ -4,14 +4,15 @@ samples, the scalar summary and the refinement of extrema (docs/reference.md).""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-from scipy.optimize import minimize, minimize_scalar
 from skfem import Basis, ElementTriP2, ElementTriP3, ElementVector
 
 from .mesh import _as_points, _cavity_mesh, _locate
+
+if TYPE_CHECKING:  # pandas and scipy.optimize load lazily: the fields step needs neither
+    import pandas as pd
 
 
 class CavityField:
@@ -140,6 +141,8 @@ def _refine_extremum(
         return sign * float(f(np.clip(z, lower, upper)[None, :])[0]) / scale
 
     simplex = np.array([start, start + [step, 0.0], start + [0.0, step]])
+    from scipy.optimize import minimize
+
     opt = minimize(
         objective,
         start,
@@ -159,6 +162,8 @@ def _line_extremum(
     """
     k = int(np.argmin(sign * values))
     lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
+    from scipy.optimize import minimize_scalar
+
     opt = minimize_scalar(lambda z: sign * f(z), bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-12})
     if opt.fun <= sign * values[k]:
@@ -176,6 +181,8 @@ def centrelines(ref: Reference, line_n: int = 101) -> tuple[pd.DataFrame, pd.Dat
     half = np.full_like(s, 0.5)
     u = ref.velocity(np.column_stack((half, s)))[:, 0]
     v = ref.velocity(np.column_stack((s, half)))[:, 1]
+    import pandas as pd
+
     return (pd.DataFrame({"y_over_L": s, "u_over_U": u}),
             pd.DataFrame({"x_over_L": s, "v_over_U": v}))
 
