@@ -18,6 +18,9 @@ VARIANTS = {
     "c0_half": ("tvf", "sound speed 0.5 x auto"),
     "c0_double": ("tvf", "sound speed 2 x auto"),
 }
+# the same in a few characters, for sentences
+SHORT = {"dt_half": "dt/2", "dt_half_xsph_half": "dt/2 and ε_X/2", "c0_half": "c0 × 0.5",
+         "c0_double": "c0 × 2"}
 
 
 def variant_params(base: SchemeParams | TVFParams, variant: str, n: int
@@ -108,3 +111,39 @@ def sensitivity_findings(table: pd.DataFrame, margin: float = WORSE_MARGIN) -> l
                 sentence += "; " + "; ".join(clauses)
             out.append(sentence + ".")
     return out
+
+
+def sensitivity_conclusions(table: pd.DataFrame, metric: str = "rms_abs_error_over_U",
+                            margin: float = WORSE_MARGIN) -> list[str]:
+    """One plain conclusion per scheme on ``metric``: is "80² is worse than 60²" (ratio above
+    1 + margin for some layout in the main study) a property of resolution (it survives every
+    variant) or of the parameter a variant changes (some variant removes it for every layout
+    where it held)?"""
+    column = f"{metric}_ratio_80_60"
+    out = []
+    for scheme, rows in table.groupby("scheme", sort=False):
+        base = rows[rows["variant"] == "baseline"].set_index("distribution")[column]
+        worse = [d for d, v in base.items() if float(v) > 1 + margin]
+        variants = {v: g.set_index("distribution")[column]
+                    for v, g in rows[rows["variant"] != "baseline"].groupby("variant",
+                                                                              sort=False)}
+        if not worse:
+            also = [v for v, r in variants.items() if (r > 1 + margin).any()]
+            out.append(f"Under {scheme}, 80² is not worse than 60² in the main study"
+                       + (f", but it is with {_names(also)}." if also else
+                          (f" nor with {_names(list(variants))}." if variants else ".")))
+            continue
+        cures = [v for v, r in variants.items()
+                 if all(d in r.index and float(r[d]) <= 1 + margin for d in worse)]
+        if cures:
+            out.append(f"Under {scheme}, 80² is worse than 60² in the main study "
+                       f"({', '.join(worse)}) but not with {_names(cures, ' or ')}: an effect of "
+                       "the parameter that variant changes, not of resolution.")
+        else:
+            out.append(f"Under {scheme}, 80² is worse than 60² ({', '.join(worse)}) in the main "
+                       "study and with every variant: an effect of resolution.")
+    return out
+
+
+def _names(variants: list[str], sep: str = ", ") -> str:
+    return sep.join(f"{SHORT.get(v, v)} ({v})" for v in variants)

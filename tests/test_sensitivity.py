@@ -10,7 +10,12 @@ import pytest
 
 from sphcore.params import SchemeParams, TVFParams
 from sphcore.present.report_sensitivity import sensitivity_section
-from sphcore.sensitivity import sensitivity_findings, sensitivity_table, variant_params
+from sphcore.sensitivity import (
+    sensitivity_conclusions,
+    sensitivity_findings,
+    sensitivity_table,
+    variant_params,
+)
 
 
 def test_halving_dt_keeps_the_physical_time_and_xsph_variant_halves_eps() -> None:
@@ -90,3 +95,13 @@ def test_report_section_flags_ratios_above_the_margin(tmp_path) -> None:
     # paper baseline error 1.50 and 2.50 and noise 1.50 and 2.50: nothing else above 1.1
     assert flagged == ["1.50", "1.50", "2.50", "2.50"]
     assert sensitivity_section(tmp_path / "absent.csv", notes) is None
+
+
+def test_conclusions_tell_a_time_step_effect_from_a_resolution_effect() -> None:
+    table = _table()
+    paper, tvf = sensitivity_conclusions(table)
+    assert "not with dt_half_xsph_half" in paper and "not of resolution" in paper
+    assert tvf.startswith("Under tvf, 80² is not worse")
+    row = (table["variant"] == "dt_half_xsph_half") & (table["distribution"] == "random")
+    table.loc[row, "rms_abs_error_over_U_ratio_80_60"] = 1.8  # random stays worse
+    assert "an effect of resolution" in sensitivity_conclusions(table)[0]

@@ -10,7 +10,7 @@ from typing import Any
 
 import pandas as pd
 
-from ..sensitivity import WORSE_MARGIN, sensitivity_findings
+from ..sensitivity import WORSE_MARGIN, sensitivity_conclusions, sensitivity_findings
 from .formatting import PathLike
 from .report_tables import LAYOUT_NAMES
 
@@ -52,4 +52,5 @@ def sensitivity_section(table_path: PathLike | None, notes: list[str]) -> dict[s
                         "title": ""})
             rows.append(row)
     return {"table": {"header": header, "rows": rows, "cls": "sensitivity"},
+            "conclusions": sensitivity_conclusions(table),
             "findings": sensitivity_findings(table), "margin": f"{WORSE_MARGIN:.0%}"}
