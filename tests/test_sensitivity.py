@@ -100,7 +100,7 @@ def test_report_section_flags_ratios_above_the_margin(tmp_path) -> None:
 def test_conclusions_tell_a_time_step_effect_from_a_resolution_effect() -> None:
     table = _table()
     paper, tvf = sensitivity_conclusions(table)
-    assert "not with dt_half_xsph_half" in paper and "not of resolution" in paper
+    assert "not with dt/2 and ε_X/2 (dt_half_xsph_half)" in paper and "not of resolution" in paper
     assert tvf.startswith("Under tvf, 80² is not worse")
     row = (table["variant"] == "dt_half_xsph_half") & (table["distribution"] == "random")
     table.loc[row, "rms_abs_error_over_U_ratio_80_60"] = 1.8  # random stays worse
