@@ -362,6 +362,39 @@ def test_claims_undecided_for_missing_cases_and_a_divergence_counts_as_worse():
     assert verdicts(pd.DataFrame()) == {i: "undecided" for i in range(1, 7)}
 
 
+def test_a_run_that_diverged_before_the_judged_instants_still_counts_as_diverged():
+    """Three seeds, four instants; seed 2 of random 80^2 blew up after instant 2, so it has
+    no rows at the last two instants the final verdict averages. It must still count: claim 4
+    sees 80^2 random diverge in a third of its runs, at those instants and at each later one,
+    and not before (at instant 1 the run was fine)."""
+    from sphcore.post.verdicts import evaluate, select
+
+    error, noise = paper_like()
+    error[("random", 80)] = 0.05 * 1.6  # no worse than 60^2 on its values: only the divergence
+    base = metrics_table(error, noise, seeds=(1, 2, 3), spread=0.01, relaxed=(0.08, 0.03))
+    rows = []
+    for k in (1, 2, 3, 4):
+        t = base.assign(instant=k, time_s=0.05 * k)
+        broken = t["case_id"] == "random_80_s2"
+        if k > 2:
+            t = t[~broken]
+        else:
+            t.loc[broken, "status"] = "diverged"
+        rows.append(t)
+    series = pd.concat(rows, ignore_index=True)
+    sample = select(series, [3, 4])
+    assert sample.divergence("random", 80).value == pytest.approx(1 / 3)
+    assert select(series, [1]).divergence("random", 80).value == 0.0
+    assert select(series, [2]).divergence("random", 80).value == pytest.approx(1 / 3)
+    claims, parts, over_time = evaluate(series, A.PostConfig(spin_up_s=0.0,
+                                                             claim_average_last=2))
+    c4 = parts[(parts["claim_id"] == 4) & (parts["measure"] == "common_rms_error_over_U")]
+    label = c4["part"].str.startswith("random 80²/60² (80² diverged in 33% of runs)")
+    assert label.any() and (c4.loc[label, "answer"] == "yes").all()
+    per_instant = over_time[over_time["claim_id"] == 4].set_index("instant")["verdict"]
+    assert per_instant[1] != per_instant[3]  # fine at 1, diverged from 2 on
+
+
 def test_claims_use_the_seed_intervals():
     error, noise = paper_like()
     seeds = (1, 2, 3, 4, 5, 6)

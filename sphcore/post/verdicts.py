@@ -157,7 +157,10 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     ratios = {p.label.split()[0]: p.ratio.value for p in parts}
     if "random" in ratios and len(ratios) > 1:
         others = [v for k, v in ratios.items() if k != "random"]
-        top = not math.isnan(ratios["random"]) and all(ratios["random"] > v for v in others)
+        # the worst first diverges more often, then has the larger ratio
+        rank = {d: (sample.divergence(d, 80).value, ratios[d]) for d in ratios}
+        top = not math.isnan(ratios["random"]) and all(
+            rank["random"] > rank[d] for d in ratios if d != "random")
         parts.append(Part("random's ratio the largest", measure,
                           Interval(ratios["random"], math.nan, math.nan, 1),
                           max(others), YES if top else NO))
@@ -232,16 +235,28 @@ def decide(sample: Sample, cfg: PostConfig, cid: int) -> ClaimResult:
 
 def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
     """One row per run: the measures averaged over the given instants (1 = first stored);
-    packed starts are not part of the paper's claims and are left out."""
-    sub = series[series["instant"].isin(list(instants))]
-    if "start" in sub:
-        sub = sub[sub["start"] != "packed"]
+    packed starts are not part of the paper's claims and are left out.
+
+    A diverged run is an outcome at every instant from its last stored state on (that state
+    is the one just before the blow-up) and a complete run before it; a run that diverged
+    before the selected instants has no values there but still counts, as diverged."""
+    if "start" in series:
+        series = series[series["start"] != "packed"]
     ids = ["scheme", "case_id", "distribution", "n", "seed", "relaxed"]
+    last = series.groupby(ids, sort=False)["instant"].transform("max")
+    series = series.assign(status=series["status"].where(
+        (series["status"] == "complete") | (series["instant"] == last), "complete"))
+    sub = series[series["instant"].isin(list(instants))]
     num = [c for c in sub.columns if c not in ids and c not in ("status", "instant")
            and pd.api.types.is_numeric_dtype(sub[c])]
     table = sub.groupby(ids, sort=False)[num].mean().reset_index()
-    status = sub.groupby(ids, sort=False)["status"].last().reset_index()
-    return Sample(table.merge(status, on=ids))
+    status = sub.sort_values("instant").groupby(ids, sort=False)["status"].last().reset_index()
+    table = table.merge(status, on=ids)
+    ends = series.loc[series["instant"] == last].drop_duplicates(ids)
+    gone = ends[(ends["status"] != "complete") & (ends["instant"] < min(instants, default=0))]
+    if len(gone):
+        table = pd.concat([table, gone[ids + ["status"]]], ignore_index=True)
+    return Sample(table)
 
 
 def instants_after(series: pd.DataFrame, spin_up_s: float) -> list[int]:
