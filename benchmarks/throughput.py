@@ -65,7 +65,9 @@ def solver_bytes(stepper) -> int:
 
     def add(obj) -> None:
         if isinstance(obj, np.ndarray):
-            base = obj if obj.base is None else obj.base
+            # a view counts as its whole base array (arrays made in compiled code have a
+            # Numba MemInfo, not an array, as their base)
+            base = obj.base if isinstance(obj.base, np.ndarray) else obj
             seen[id(base)] = base.nbytes
         elif isinstance(obj, tuple):
             for item in obj:
