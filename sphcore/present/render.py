@@ -18,15 +18,10 @@ from .names import CAPTIONS
 from .provenance import provenance_section
 from .report_answer import answer_section, post_config, without_n
 from .report_layout import layout_problems, page_facts
+from .report_relaxation import relaxation_section
 from .report_sensitivity import sensitivity_section
 from .report_tables import case_groups, metrics_table
-from .sections import (
-    LITERATURE,
-    figures_section,
-    performance_section,
-    reference_section,
-    relaxation_section,
-)
+from .sections import LITERATURE, figures_section, performance_section, reference_section
 from .sections_setup import (
     annotated_yaml,
     scheme_descriptions,
