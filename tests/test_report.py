@@ -667,3 +667,22 @@ def test_report_rule_inputs() -> None:
         assert name in text
     script = (ROOT / "workflow" / "scripts" / "report.py").read_text()
     assert "metrics_over_time=" in script and "animations=" in script
+
+
+def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
+    """Ten seeds, five random 80^2 runs diverged: the scheme's health sentence on the first
+    page says so, with the count; a scheme without divergence says nothing of it."""
+    from sphcore.present.report_answer import Doubt, health_sentence
+
+    groups = pd.DataFrame([
+        {"scheme": "paper", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
+         "complete": 5, "max_speed_over_U": 1.2},
+        {"scheme": "paper", "distribution": "regular", "n": 80, "relaxed": False, "runs": 1,
+         "complete": 1, "max_speed_over_U": 1.1},
+        {"scheme": "tvf", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
+         "complete": 10, "max_speed_over_U": 1.0}])
+    quiet = Doubt(unsteady=[], runs=11, hot=[], over_limit={}, groups=set())
+    paper = health_sentence(quiet, [], groups, "paper", 0.05)
+    assert "Runs diverged (a particle left the domain): 5 of 10 random 80²" in paper
+    assert "regular" not in paper
+    assert "diverged" not in health_sentence(quiet, [], groups, "tvf", 0.05)

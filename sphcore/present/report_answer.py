@@ -14,7 +14,7 @@ import pandas as pd
 
 from .formatting import _as_bool, column_formatter, fmt
 from .report_claims import DECIDING, ERROR, NOISE, VERDICT_CLASSES, _row, claims_detail
-from .report_tables import SCHEME_TITLES
+from .report_tables import LAYOUT_NAMES, SCHEME_TITLES
 
 BIAS = "profile_bias_over_U"
 PROFILE_ERROR = "profile_rms_error_over_U"
@@ -301,6 +301,15 @@ def health_sentence(doubt: Doubt, affected: Sequence[int], groups: pd.DataFrame,
     """One sentence on the artefacts and the steadiness of a scheme's runs, with the claims
     resting on the artefacts."""
     items = []
+    sub = groups[groups["scheme"] == scheme]
+    if {"runs", "complete"} <= set(sub.columns):
+        broke = sub[sub["complete"] < sub["runs"]]
+        if len(broke):
+            items.append("runs diverged (a particle left the domain): " + ", ".join(
+                f"{int(r['runs'] - r['complete'])} of {int(r['runs'])} "
+                f"{LAYOUT_NAMES.get(str(r['distribution']), r['distribution'])} "
+                f"{int(r['n'])}²" + (" relaxed" if bool(r.get("relaxed", False)) else "")
+                for _, r in broke.iterrows()))
     for n, x in sorted(doubt.over_limit.items()):
         items.append(f"at {n}² dt is {x:.2f}× the viscous limit")
     if doubt.hot:
@@ -316,7 +325,6 @@ def health_sentence(doubt: Doubt, affected: Sequence[int], groups: pd.DataFrame,
             s += (f", so claim{'s' if len(affected) > 1 else ''} {ids} rest"
                   f"{'' if len(affected) > 1 else 's'} on artefacts")
     else:
-        sub = groups[groups["scheme"] == scheme]
         speed = _finite(list(sub.get("max_speed_over_U", pd.Series(dtype=float))))
         top = f"no particle is faster than {fmt(max(speed), 3)} U and " if speed else ""
         s = f"no artefacts: {top}dt stays within its limits"

@@ -63,8 +63,8 @@ properties:
       on_divergence:
         description: >
           a diverged run stops the workflow (fail; its last state kept as run.diverged.h5) or is
-          recorded as run.h5 with status "diverged" (record), counted in the tables and left out
-          of claims and figures
+          recorded as run.h5 with status "diverged" (record): counted in the tables (divergence
+          rate per case) and as lower quality in claim 4, left out of the error statistics
         type: string
         enum: [fail, record]
         default: fail
