@@ -210,20 +210,16 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
                            "paper": f"the paper's Figure {paper_no}" if paper_no else "",
                            "caption": caption, "panels": panels,
                            "layout": "side" if side else "stack"})
-    quality = None
-    if figures.get(LAYOUT_QUALITY_NAME) is not None:
-        number += 1
-        quality = {"name": LAYOUT_QUALITY_NAME, "number": f"Figure {number}",
-                   "caption": captions.get(LAYOUT_QUALITY_NAME, ""),
-                   **_png_entry(figures[LAYOUT_QUALITY_NAME], LAYOUT_QUALITY_NAME, notes,
-                                LAYOUT_QUALITY_NAME)}
-    sensitivity = None
-    if figures.get(SENSITIVITY_NAME) is not None:
-        number += 1
-        sensitivity = {"name": SENSITIVITY_NAME, "number": f"Figure {number}",
-                       "caption": captions.get(SENSITIVITY_NAME, ""),
-                       **_png_entry(figures[SENSITIVITY_NAME], SENSITIVITY_NAME, notes,
-                                    SENSITIVITY_NAME)}
+    # the figures that exist only where their workflow step ran, numbered on from the others
+    single: dict[str, dict[str, Any] | None] = {}
+    for name in (LAYOUT_QUALITY_NAME, SENSITIVITY_NAME):
+        single[name] = None
+        if figures.get(name) is not None:
+            number += 1
+            single[name] = {"name": name, "number": f"Figure {number}",
+                            "caption": captions.get(name, ""),
+                            **_png_entry(figures[name], name, notes, name)}
+    quality, sensitivity = single[LAYOUT_QUALITY_NAME], single[SENSITIVITY_NAME]
     return {"headline": headline, "particles": particles, "per_scheme": per_scheme,
             "reference": reference, "quality": quality, "sensitivity": sensitivity,
             "subjects": FIGURE_SUBJECTS}

@@ -21,7 +21,7 @@ from numba import njit, prange
 
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
-from ..solver.row_blocks import ROW_BLOCK, block_end, gather_separations, n_blocks
+from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 
 SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin (solver.neighbours)
 
@@ -105,18 +105,10 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
     n = x.shape[0]
     cap = cand.shape[1]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(cap)
-        dys = np.empty(cap)
-        rs = np.empty(cap)
-        ws = np.empty(cap)
-        fs = np.empty(cap)
+        dxs, dys, rs, ws, fs = row_scratch(cap)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
-            gather_separations(x, cand, i, m, dxs, dys)
-            for c in range(m):  # vectorised
-                r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
-                rs[c] = r
-                ws[c], fs[c] = cubic_pair(r, radius, inv_h, sigma)
+            kernel_row(x, cand, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             num = mass[i] * w0
             den = vol_old[i] * w0
             near = math.inf

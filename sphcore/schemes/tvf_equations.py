@@ -13,12 +13,11 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit, prange
 
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
-from ..solver.row_blocks import ROW_BLOCK, block_end, gather_separations, n_blocks
+from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 
 SKIN = 0.15  # Verlet skin in units of h
 
@@ -96,18 +95,10 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
     n = x.shape[0]
     cap = cand.shape[1]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(cap)
-        dys = np.empty(cap)
-        rs = np.empty(cap)
-        ws = np.empty(cap)
-        fs = np.empty(cap)
+        dxs, dys, rs, ws, fs = row_scratch(cap)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
-            gather_separations(x, cand, i, m, dxs, dys)
-            for c in range(m):  # vectorised
-                r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
-                rs[c] = r
-                ws[c], fs[c] = quintic_pair(r, radius, inv_h, sigma)
+            kernel_row(x, cand, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             total = w0
             near = math.inf
             k = 0

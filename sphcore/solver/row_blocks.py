@@ -11,6 +11,9 @@ particle's result does not depend on its block or thread.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
@@ -37,3 +40,21 @@ def gather_separations(x, cand, i, m, dxs, dys) -> None:
         j = cand[i, c]
         dxs[c] = xi - x[j, 0]
         dys[c] = yi - x[j, 1]
+
+
+@njit(cache=True, inline="always")
+def kernel_row(x, cand, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) -> None:
+    """Row i's first m candidates: separations dxs, dys [m], distances rs [m] and the kernel
+    pair values ws = W, fs = F (grad_i W = F x_ij) from ``pair(r, radius, inv_h, sigma)``,
+    the scheme's kernel; the loop after the gather is the vectorised one."""
+    gather_separations(x, cand, i, m, dxs, dys)
+    for c in range(m):
+        r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
+        rs[c] = r
+        ws[c], fs[c] = pair(r, radius, inv_h, sigma)
+
+
+@njit(cache=True, inline="always")
+def row_scratch(cap: int):
+    """A block's scratch for kernel_row: dxs, dys, rs, ws, fs, each of length cap."""
+    return np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
