@@ -73,43 +73,47 @@ def _ratio_text(value: float) -> str:
     return "–" if not math.isfinite(value) else f"{value:.2f}"
 
 
+def _by_variant(rows: pd.DataFrame, column: str) -> tuple[pd.Series, dict[str, pd.Series]]:
+    """One scheme's ratios of ``column`` by layout: the main study's, then each variant's."""
+    base = rows[rows["variant"] == "baseline"].set_index("distribution")[column]
+    variants = {str(v): g.set_index("distribution")[column]
+                for v, g in rows[rows["variant"] != "baseline"].groupby("variant", sort=False)}
+    return base, variants
+
+
+def _no_longer_worse(worse: list[str], ratios: pd.Series, margin: float) -> list[str]:
+    """The layouts of ``worse`` whose ratio under a variant is at most 1 + margin."""
+    return [d for d in worse if d in ratios.index and math.isfinite(ratios[d])
+            and float(ratios[d]) <= 1 + margin]
+
+
 def sensitivity_findings(table: pd.DataFrame, margin: float = WORSE_MARGIN) -> list[str]:
     """Plain sentences, one per scheme and metric, from ``sensitivity_table``'s rows: whether
-    "80² is worse than 60²" (ratio > 1 + margin) holds as in the main study (``baseline``) and
-    whether it survives each variant. A variant that changes a baseline "worse" into "not
-    worse" for every layout says the effect belongs to the changed parameter."""
+    "80² is worse than 60²" (ratio > 1 + margin) holds in the main study (``baseline``) and
+    whether it survives each variant."""
     out: list[str] = []
     for scheme, rows in table.groupby("scheme", sort=False):
         for metric, label in _METRICS:
             column = f"{metric}_ratio_80_60"
             if column not in rows:
                 continue
-            base = rows[rows["variant"] == "baseline"].set_index("distribution")[column]
+            base, variants = _by_variant(rows, column)
             if base.empty:
                 continue
-            worse = {d: float(v) > 1 + margin for d, v in base.items()}
-            parts = [f"{d} {_ratio_text(float(v))}" for d, v in base.items()]
-            sentence = (f"Under {scheme}, the {label} ratio 80²/60² is "
-                        + ", ".join(parts) + " in the main study")
+            worse = [d for d, v in base.items() if float(v) > 1 + margin]
+            sentence = (f"Under {scheme}, the {label} ratio 80²/60² is {_shown(base)} in the "
+                        "main study" + ("" if worse else ": 80² is not worse"))
             clauses = []
-            for _, g in rows[rows["variant"] != "baseline"].groupby("variant", sort=False):
-                ratios = g.set_index("distribution")[column]
-                shown = ", ".join(f"{d} {_ratio_text(float(v))}" for d, v in ratios.items())
-                if not any(worse.values()):
-                    clauses.append(f"{shown} with {g['change'].iloc[0]}")
-                    continue
-                gone = [d for d, w in worse.items() if w and d in ratios
-                        and math.isfinite(ratios[d]) and ratios[d] <= 1 + margin]
-                kept = [d for d, w in worse.items() if w and d not in gone]
-                verdict = ("80² is no longer worse" if not kept else
-                           "80² stays worse" if not gone else
-                           f"80² is no longer worse for {', '.join(gone)} only")
-                clauses.append(f"{shown} with {g['change'].iloc[0]} ({verdict})")
-            if not any(worse.values()):
-                sentence += ": 80² is not worse"
-            if clauses:
-                sentence += "; " + "; ".join(clauses)
-            out.append(sentence + ".")
+            for variant, ratios in variants.items():
+                change = rows.loc[rows["variant"] == variant, "change"].iloc[0]
+                clause = f"{_shown(ratios)} with {change}"
+                if worse:
+                    gone = _no_longer_worse(worse, ratios, margin)
+                    clause += (" (80² is no longer worse)" if len(gone) == len(worse) else
+                               " (80² stays worse)" if not gone else
+                               f" (80² is no longer worse for {', '.join(gone)} only)")
+                clauses.append(clause)
+            out.append(sentence + "".join(f"; {c}" for c in clauses) + ".")
     return out
 
 
@@ -122,11 +126,8 @@ def sensitivity_conclusions(table: pd.DataFrame, metric: str = "rms_abs_error_ov
     column = f"{metric}_ratio_80_60"
     out = []
     for scheme, rows in table.groupby("scheme", sort=False):
-        base = rows[rows["variant"] == "baseline"].set_index("distribution")[column]
+        base, variants = _by_variant(rows, column)
         worse = [d for d, v in base.items() if float(v) > 1 + margin]
-        variants = {v: g.set_index("distribution")[column]
-                    for v, g in rows[rows["variant"] != "baseline"].groupby("variant",
-                                                                              sort=False)}
         if not worse:
             also = [v for v, r in variants.items() if (r > 1 + margin).any()]
             out.append(f"Under {scheme}, 80² is not worse than 60² in the main study"
@@ -134,7 +135,7 @@ def sensitivity_conclusions(table: pd.DataFrame, metric: str = "rms_abs_error_ov
                           (f" nor with {_names(list(variants))}." if variants else ".")))
             continue
         cures = [v for v, r in variants.items()
-                 if all(d in r.index and float(r[d]) <= 1 + margin for d in worse)]
+                 if len(_no_longer_worse(worse, r, margin)) == len(worse)]
         if cures:
             out.append(f"Under {scheme}, 80² is worse than 60² in the main study "
                        f"({', '.join(worse)}) but not with {_names(cures, ' or ')}: an effect of "
@@ -143,6 +144,10 @@ def sensitivity_conclusions(table: pd.DataFrame, metric: str = "rms_abs_error_ov
             out.append(f"Under {scheme}, 80² is worse than 60² ({', '.join(worse)}) in the main "
                        "study and with every variant: an effect of resolution.")
     return out
+
+
+def _shown(ratios: pd.Series) -> str:
+    return ", ".join(f"{d} {_ratio_text(float(v))}" for d, v in ratios.items())
 
 
 def _names(variants: list[str], sep: str = ", ") -> str:
