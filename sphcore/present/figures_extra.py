@@ -203,6 +203,19 @@ HEADLINE_METRICS = (("rms_abs_error_over_U", "field error, RMS of |u_SPH - u_ref
                     ("profile_noise_over_U", "centreline noise / U"))
 
 
+def _label_scheme_panel(ax: Any, i: int, j: int, rows: int, scheme: str, xlabel: str,
+                        ylabel: str) -> None:
+    """Grid, the scheme's title on the top row, the x label on the bottom row and the y label
+    in the first column of a metric-by-scheme panel grid (row i, column j)."""
+    ax.grid(alpha=0.3, which="both")
+    if i == 0:
+        ax.set_title(SCHEME_TITLES.get(scheme, scheme), fontsize=10)
+    if i == rows - 1:
+        ax.set_xlabel(xlabel)
+    if j == 0:
+        ax.set_ylabel(ylabel, fontsize=8)
+
+
 def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
     """The study's answer in one figure: field error (top) and centreline noise (bottom)
     against n for each layout, one column per scheme, shared y-axes per row; mean with the
@@ -229,13 +242,9 @@ def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTI
             ns = sorted({int(n) for n in base["n"]})
             ax.set_xticks(ns, [str(n) for n in ns])
             ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.grid(alpha=0.3, which="both")
-            if i == 0:
-                ax.set_title(SCHEME_TITLES.get(scheme, scheme), fontsize=10)
-            if i == len(HEADLINE_METRICS) - 1:
-                ax.set_xlabel("n (fluid particles per side)")
+            _label_scheme_panel(ax, i, j, len(HEADLINE_METRICS), scheme,
+                                "n (fluid particles per side)", label)
             if j == 0:
-                ax.set_ylabel(label, fontsize=8)
                 ax.legend(fontsize=7)
         lows = [ax.get_ylim()[0] for ax in axes[i]]
         highs = [ax.get_ylim()[1] for ax in axes[i]]
@@ -275,13 +284,7 @@ def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUT
             if spin_up_s is not None:
                 ax.axvline(spin_up_s, color="0.5", lw=0.8, ls="--")
             ax.set_yscale("log")
-            ax.grid(alpha=0.3, which="both")
-            if i == 0:
-                ax.set_title(SCHEME_TITLES.get(scheme, scheme), fontsize=10)
-            if i == len(metrics) - 1:
-                ax.set_xlabel("time t [s]")
-            if j == 0:
-                ax.set_ylabel(label, fontsize=8)
+            _label_scheme_panel(ax, i, j, len(metrics), scheme, "time t [s]", label)
         if i == 0:
             axes[0, -1].legend(fontsize=6, ncol=3, loc="upper right")
     fig.suptitle("Error and noise over time (claims are judged right of the dashed line)")
