@@ -672,7 +672,7 @@ def test_report_rule_inputs() -> None:
 def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
     """Ten seeds, five random 80^2 runs diverged: the scheme's health sentence on the first
     page says so, with the count; a scheme without divergence says nothing of it."""
-    from sphcore.present.report_answer import Doubt, health_sentence
+    from sphcore.present.report_health import Doubt, health_sentence
 
     groups = pd.DataFrame([
         {"scheme": "paper", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
