@@ -291,11 +291,12 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
         select(series, all_instants[-cfg.claim_average_last:])
     rows, part_rows, time_rows = [], [], []
     one_seed = final.seeds() <= 1
+    at = {k: select(series, [k]) for k in judged}  # one selection per instant, for every claim
     for cid, text in CLAIMS.items():
         res = decide(final, cfg, cid)
         over_time = []
         for k in judged:
-            r = decide(select(series, [k]), cfg, cid)
+            r = decide(at[k], cfg, cid)
             t = float(series.loc[series["instant"] == k, "time_s"].max())
             over_time.append(r.verdict)
             time_rows.append({"scheme": scheme, "claim_id": cid, "instant": k, "time_s": t,
