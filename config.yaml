@@ -12,8 +12,8 @@ study:
   boundary: reflect        # pseudo-random shifts mirrored to keep L/(2n) off the walls ("none":
                            # the literal reading, whose boundary rows explode in step 1)
   on_divergence: fail      # a diverged run: fail (stop, keep run.diverged.h5) or record (keep
-                           # run.h5 with status "diverged"; tables count it, claims and figures
-                           # leave it out) - useful with several seeds
+                           # run.h5 with status "diverged"; tables count its rate, claim 4 counts
+                           # it as lower quality, error statistics and figures leave it out)
 
 physics:                   # SI units; shared by both schemes
   length: 1.0e-3           # cavity side L [m]
@@ -66,7 +66,8 @@ packing:                   # packed starts, as modern SPH prepares a layout (cav
   tolerance: 1.0e-4        # stop once the largest move of an iteration is below this [h]
   max_iterations: 20000    # ... or at this cap (reported in packed.h5)
 
-sensitivity:               # `snakemake -j2 sensitivity` (not part of all): results/sensitivity/
+sensitivity:               # `snakemake -j2 sensitivity` (not part of all): results/sensitivity/;
+                           # once its table exists, `all` adds it to the report (make sensitivity)
   variants: [dt_half, dt_half_xsph_half, c0_half, c0_double]   # paper: dt/2 (XSPH as is), dt/2
                            # with eps_X/2; tvf: c0 x0.5 and x2 around auto
   distributions: [regular, random]
