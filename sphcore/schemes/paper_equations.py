@@ -6,9 +6,10 @@ entries, so results do not depend on the thread count. Notation as in docs/formu
 x_ij = x_i - x_j, v_ji = v_j - v_i, grad = gradient with respect to x_i, all SI.
 
 Neighbours: Verlet candidate rows (solver.neighbours) are filtered to the exact r < 2h pairs by
-the density pass, which stores each pair's W and grad W once (PairRows); the strain and force
-passes read them back (recomputing the kernel there costs several times more than the memory
-traffic). Every sum runs over the r < 2h pairs in ascending j.
+the density pass, which stores each pair's W and F (grad W = F x_ij) once (PairRows); the
+strain and force passes read them back and form grad W from the separation (recomputing the
+kernel there costs several times more than the memory traffic). Every sum runs over the
+r < 2h pairs in ascending j.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def lennard_jones_factor(r: float, r0: float, wall_d: float, p1: int, p2: int) -
 
 @njit(cache=True, parallel=True)
 def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new, p, vol_new, dmin,
-                      nbr, cnt, w, gx, gy):
+                      nbr, cnt, w, f):
     """Density (normalised summation) for fluid and walls alike [kg/m^3]:
     rho_i = (m_i W_ii + sum m_j W_ij) / ((m_i/rho_i) W_ii + sum (m_j/rho_j) W_ij), with the
     densities of the previous evaluation (vol_old = m/rho_old); then p_i from the equation of
@@ -93,7 +94,7 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
     only: this pass reads neither).
 
     Also filters the candidate rows to the pairs with r < 2h into the PairRows arrays (nbr,
-    cnt, W_ij [1/m^2], grad_i W_ij [1/m^3]) and stores each fluid particle's nearest fluid
+    cnt, W_ij [1/m^2], F_ij [1/m^4]) and stores each fluid particle's nearest fluid
     neighbour within 2h [m] (inf if none) in dmin. (The parallel passes take arrays, not the
     namedtuple: Numba's parfors lost writes to a tuple member's 1-D array, measured.)
     Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums.
@@ -123,8 +124,7 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
                 # branch-free compaction: always write, advance only for a real pair
                 nbr[i, k] = j
                 w[i, k] = wij
-                gx[i, k] = fs[c] * dxs[c]
-                gy[i, k] = fs[c] * dys[c]
+                f[i, k] = fs[c]
                 k += r < radius
             cnt[i] = k
             rho_new[i] = num / den
@@ -134,20 +134,23 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
 
 
 @njit(cache=True, parallel=True)
-def strain_rate(nbr, cnt, gx, gy, vol, v, eta, rho, p, eps, pr2, tr2):
+def strain_rate(x, nbr, cnt, f, vol, v, eta, rho, p, eps, pr2, tr2):
     """Viscous stress: eps_i^ab summed over the pairs [1/s], vol = m/rho with the new
-    densities; eps columns xx, xy, yy. Then each particle's pr2 = p/rho^2 and tr2 = tau/rho^2
-    with tau = eta eps, which the force pass reads for every neighbour."""
+    densities, grad W = F x_ij; eps columns xx, xy, yy. Then each particle's pr2 = p/rho^2
+    and tr2 = tau/rho^2 with tau = eta eps, which the force pass reads for every neighbour."""
     for i in prange(nbr.shape[0]):
         exx = 0.0
         exy = 0.0
         eyy = 0.0
         vxi = v[i, 0]
         vyi = v[i, 1]
+        xi = x[i, 0]
+        yi = x[i, 1]
         for k in range(cnt[i]):
             j = nbr[i, k]
-            sxx, sxy, syy = strain_rate_pair(vol[j], v[j, 0] - vxi, v[j, 1] - vyi, gx[i, k],
-                                             gy[i, k])
+            fk = f[i, k]
+            sxx, sxy, syy = strain_rate_pair(vol[j], v[j, 0] - vxi, v[j, 1] - vyi,
+                                             fk * (xi - x[j, 0]), fk * (yi - x[j, 1]))
             exx += sxx
             exy += sxy
             eyy += syy
@@ -160,7 +163,7 @@ def strain_rate(nbr, cnt, gx, gy, vol, v, eta, rho, p, eps, pr2, tr2):
 
 
 @njit(cache=True, parallel=True)
-def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, de):
+def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de):
     """dv/dt [m/s^2] (momentum + wall repulsion), XSPH increment av [m/s] and de/dt
     [J/(kg s)] of the fluid particles, with pr2 = p/rho^2 and tr2 = tau/rho^2 (tau = eta eps;
     columns xx, xy, yy) per particle; ``k_`` the PaperConstants."""
@@ -172,10 +175,14 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, 
         sx = 0.0
         sy = 0.0
         he = 0.0
+        xi = x[i, 0]
+        yi = x[i, 1]
         for k in range(cnt[i]):
             j = nbr[i, k]
-            wx = gx[i, k]
-            wy = gy[i, k]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            wx = f[i, k] * dx
+            wy = f[i, k] * dy
             pp = pr2[i] + pr2[j]
             m = mass[j]
             fx, fy = momentum_pair(m, pp, tr2[i, 0] + tr2[j, 0], tr2[i, 1] + tr2[j, 1],
@@ -189,8 +196,6 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, 
             sx -= cx * dvx
             sy -= cx * dvy
             if j >= n_fluid:
-                dx = x[i, 0] - x[j, 0]
-                dy = x[i, 1] - x[j, 1]
                 r = math.sqrt(dx * dx + dy * dy)
                 if r < r0:
                     fw = lennard_jones_factor(r, r0, k_.wall_d, k_.p1, k_.p2)
@@ -231,9 +236,9 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     vol_new = scratch[:, 6]
     for i in range(nt):
         vol[i] = mass[i] / rho[i]
-    nbr, cnt, w, gx, gy = pairs
+    nbr, cnt, w, f = pairs
     summation_density(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, mass, vol, k_.c, rho, p,
-                      vol_new, dmin, nbr, cnt, w, gx, gy)
-    strain_rate(nbr, cnt, gx, gy, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
-    fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, gx, gy, a, av, de)
+                      vol_new, dmin, nbr, cnt, w, f)
+    strain_rate(x, nbr, cnt, f, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
+    fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de)
     return rows, pairs, dmin[:k_.n_fluid].min()

@@ -82,11 +82,11 @@ def artificial_stress(rho: float, ux: float, uy: float, utx: float, uty: float
 # --- the passes ------------------------------------------------------------------------
 
 @njit(cache=True, parallel=True)
-def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr, cnt, w,
-                 gx, gy):
+def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr, cnt, w, f):
     """Density and volume: V_i = 1 / sum_j W_ij over all particles (self included) [m^2]; fluid
     rho = m/V [kg/m^3] and p from the EOS. Filters the candidates to the pairs 0 < r < 3h,
-    storing j, W_ij and grad_i W_ij; dmin = nearest fluid neighbour of each fluid particle [m].
+    storing j, W_ij and F_ij (grad_i W_ij = F_ij x_ij); dmin = nearest fluid neighbour of
+    each fluid particle [m].
     Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums."""
     radius = QUINTIC_SUPPORT * h
     inv_h = 1.0 / h
@@ -112,8 +112,7 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                 # branch-free compaction: always write, advance only for a real pair
                 nbr[i, k] = j
                 w[i, k] = wij
-                gx[i, k] = fs[c] * dxs[c]
-                gy[i, k] = fs[c] * dys[c]
+                f[i, k] = fs[c]
                 k += keep
             cnt[i] = k
             vol[i] = 1.0 / total
@@ -160,9 +159,10 @@ def stress_pass(n_fluid, rho, u, ut, stress):
 
 
 @njit(cache=True, parallel=True)
-def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, gx, gy, a, ab):
+def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab):
     """Fluid accelerations [m/s^2]: a = pressure (all j) + viscosity (fluid j) + no slip (wall
-    j, with u_ghost) + artificial stress (fluid j); ab = background pressure (all j)."""
+    j, with u_ghost) + artificial stress (fluid j); ab = background pressure (all j);
+    grad W = F x_ij."""
     n_fluid = k_.n_fluid
     mass = k_.mass
     nu = k_.nu
@@ -185,16 +185,16 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, gx, gy, 
         by = 0.0
         for k in range(cnt[i]):
             j = nbr[i, k]
-            wx = gx[i, k]
-            wy = gy[i, k]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            wx = f[i, k] * dx
+            wy = f[i, k] * dy
             g = pair_volume_factor(vi, vol[j], mass)
             pt, eta_ij = pressure_and_viscosity_means(ri, rho[j], pi, p[j], nu)
             ax -= g * pt * wx
             ay -= g * pt * wy
             bx -= g * wx
             by -= g * wy
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
             gv = g * viscous_factor(eta_ij, dx * wx + dy * wy, dx * dx + dy * dy, eps_h2)
             if j < n_fluid:
                 ax += gv * (uxi - u[j, 0])
@@ -220,10 +220,10 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
     rows = refresh_verlet_rows(x, k_.n_fluid, QUINTIC_SUPPORT * k_.h, SKIN * k_.h, rows)
     if pairs.nbr.shape[1] < rows.cand.shape[1]:
         pairs = new_pair_rows(nt, rows.cand.shape[1])
-    nbr, cnt, w, gx, gy = pairs
+    nbr, cnt, w, f = pairs
     density_pass(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, k_.mass, k_.c0, k_.rho0, vol, rho,
-                 p, dmin, nbr, cnt, w, gx, gy)
+                 p, dmin, nbr, cnt, w, f)
     wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, w, rho, p, u_ghost)
     stress_pass(k_.n_fluid, rho, u, ut, stress)
-    acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, gx, gy, a, ab)
+    acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab)
     return rows, pairs, dmin[:k_.n_fluid].min()
