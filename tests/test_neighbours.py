@@ -11,7 +11,7 @@ from sphcore.cavity.case import initial_particles
 from sphcore.params import CaseSpec, SchemeParams, TVFParams
 from sphcore.records import FAIL_NONE, HISTORY_FIELDS
 from sphcore.schemes import get_scheme
-from sphcore.solver.neighbours import find_neighbours_into, new_verlet_rows
+from sphcore.solver.neighbours import INDEX, find_neighbours_into, new_verlet_rows
 
 
 def distances(x: np.ndarray) -> np.ndarray:
@@ -37,7 +37,7 @@ def cell_pairs(x: np.ndarray, radius: float) -> set[tuple[int, int]]:
     n = x.shape[0]
     cap = 4
     while True:
-        nbr = np.empty((n, cap), np.int32)
+        nbr = np.empty((n, cap), INDEX)
         dist = np.empty((n, cap))
         cnt = np.zeros(n, np.int64)
         need = find_neighbours_into(x, radius, lo, hi, nbr, dist, cnt)

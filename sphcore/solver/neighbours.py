@@ -119,10 +119,15 @@ def find_neighbours_into(x: np.ndarray, radius: float, lo: float, hi: float, nbr
     return cnt.max() if x.shape[0] > 0 else 0
 
 
-# Verlet candidate rows: cand (N, cap) int32 ascending j, ncand (N,), xref (N, 2) positions at
+# Neighbour indices are unsigned: Numba then indexes with them directly, where a signed index
+# costs a negative-index fix-up on every array access of the pair loops (the tvf density and
+# acceleration passes ran 16 % and 8 % faster with uint32, measured; bit-identical).
+INDEX = np.uint32
+
+# Verlet candidate rows: cand (N, cap) INDEX ascending j, ncand (N,), xref (N, 2) positions at
 # the last build [m] (nan: never built), dist (N, cap) scratch of the build [m].
 VerletRows = namedtuple("VerletRows", ["cand", "ncand", "xref", "dist"])
-# The exact pairs of one evaluation: nbr (N, cap) int32, cnt (N,), w = W_ij [1/m^2] and
+# The exact pairs of one evaluation: nbr (N, cap) INDEX, cnt (N,), w = W_ij [1/m^2] and
 # f = F_ij [1/m^4] with grad_i W_ij = F_ij (x_i - x_j), filled by a scheme's first pass and
 # read by the later ones. The later passes form grad W from F and the separation they gather
 # anyway: the same bits as a stored gradient (one product either way) with 20 instead of 28
@@ -133,7 +138,7 @@ PairRows = namedtuple("PairRows", ["nbr", "cnt", "w", "f"])
 @njit(cache=True)
 def new_verlet_rows(n: int, cap: int) -> VerletRows:
     """Empty candidate rows for n particles with capacity cap; the first refresh builds them."""
-    return VerletRows(np.empty((n, cap), np.int32), np.zeros(n, np.int64),
+    return VerletRows(np.empty((n, cap), INDEX), np.zeros(n, np.int64),
                       np.full((n, 2), np.nan), np.empty((n, cap)))
 
 
@@ -141,7 +146,7 @@ def new_verlet_rows(n: int, cap: int) -> VerletRows:
 def new_pair_rows(n: int, cap: int) -> PairRows:
     """Pair rows for n particles with capacity cap (at least the candidate rows' capacity)."""
     shape = (n, cap)
-    return PairRows(np.empty(shape, np.int32), np.zeros(n, np.int64), np.empty(shape),
+    return PairRows(np.empty(shape, INDEX), np.zeros(n, np.int64), np.empty(shape),
                     np.empty(shape))
 
 
