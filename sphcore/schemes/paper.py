@@ -72,6 +72,31 @@ def constants(state: Particles, params: SchemeParams) -> PaperConstants:
         float(params.xsph_eps), float(params.length), float(params.dt))
 
 
+# A function of its own, not a loop with `break` inside advance: there Numba increfed and
+# decrefed the rows, pairs and scratch arrays that stay live across it on every particle
+# (as in the tvf scheme, where it cost 14 % of a step).
+@njit(cache=True)
+def kick_drift_check(x, v, a, av, kick, dt, n_fluid, length, xn, vn) -> tuple[int, int]:
+    """New fluid velocities vn = v + kick a + av [m/s] and positions xn = x + dt vn [m],
+    stopping at the first particle that is non-finite or outside [0, length]^2:
+    (fail code, particle), (FAIL_NONE, -1) when all are good."""
+    for i in range(n_fluid):
+        vx = v[i, 0] + kick * a[i, 0] + av[i, 0]
+        vy = v[i, 1] + kick * a[i, 1] + av[i, 1]
+        px = x[i, 0] + dt * vx
+        py = x[i, 1] + dt * vy
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(vx)
+                and math.isfinite(vy)):
+            return FAIL_NONFINITE, i
+        if px < 0.0 or px > length or py < 0.0 or py > length:
+            return FAIL_LEFT, i
+        vn[i, 0] = vx
+        vn[i, 1] = vy
+        xn[i, 0] = px
+        xn[i, 1] = py
+    return FAIL_NONE, -1
+
+
 @njit(cache=True)
 def advance(k_, x, v, rho, p, e, mass, a, av, de, eps, first, nsteps, hist, rows, pairs,
             scratch):
@@ -101,26 +126,7 @@ def advance(k_, x, v, rho, p, e, mass, a, av, de, eps, first, nsteps, hist, rows
         rows, pairs, dmin = evaluate(k_, x, vv, rho, p, mass, rows, pairs, scratch, a, av, de,
                                      eps)
         kick = 0.5 * dt if is_first else dt
-        code = FAIL_NONE
-        bad = -1
-        for i in range(n_fluid):
-            vx = v[i, 0] + kick * a[i, 0] + av[i, 0]
-            vy = v[i, 1] + kick * a[i, 1] + av[i, 1]
-            px = x[i, 0] + dt * vx
-            py = x[i, 1] + dt * vy
-            if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(vx)
-                    and math.isfinite(vy)):
-                code = FAIL_NONFINITE
-                bad = i
-                break
-            if px < 0.0 or px > k_.length or py < 0.0 or py > k_.length:
-                code = FAIL_LEFT
-                bad = i
-                break
-            vn[i, 0] = vx
-            vn[i, 1] = vy
-            xn[i, 0] = px
-            xn[i, 1] = py
+        code, bad = kick_drift_check(x, v, a, av, kick, dt, n_fluid, k_.length, xn, vn)
         if code != FAIL_NONE:
             for i in range(nt):
                 rho[i] = rho_keep[i]
