@@ -20,6 +20,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from .row_blocks import ROW_BLOCK, block_end, n_blocks
+
 
 @njit(cache=True)
 def bin_particles(x: np.ndarray, origin_x: float, origin_y: float, cell: float, ncx: int,
@@ -54,6 +56,9 @@ def bin_particles(x: np.ndarray, origin_x: float, origin_y: float, cell: float, 
 
 @njit(cache=True, parallel=True)
 def _fill_rows(x, radius, start, order, cell_of, ncx, ncy, nbr, dist, cnt):
+    # Branch-free throughout: in a disordered layout whether a candidate is kept is a coin
+    # toss, and the branches of a test-and-append scan and of an insertion sort mispredicted
+    # so often that a rebuild took 2.6x as long as for the lattice (measured).
     n = x.shape[0]
     cap = nbr.shape[1]
     # coordinates in cell order: the inner loop then reads contiguous memory
@@ -62,46 +67,53 @@ def _fill_rows(x, radius, start, order, cell_of, ncx, ncy, nbr, dist, cnt):
     for s in range(n):
         xs[s] = x[order[s], 0]
         ys[s] = x[order[s], 1]
+    most = 0  # the most particles a 3 x 3 block of cells can hold
+    for c in range(ncx * ncy):
+        most = max(most, start[c + 1] - start[c])
+    most *= 9
     r2max = radius * radius * (1.0 + 1e-12)
-    for i in prange(n):
-        c = cell_of[i]
-        cx = c % ncx
-        cy = c // ncx
-        xi = x[i, 0]
-        yi = x[i, 1]
-        k = 0
-        for oy in range(-1, 2):
-            yy = cy + oy
-            if yy < 0 or yy >= ncy:
-                continue
-            x_lo = max(cx - 1, 0)
-            x_hi = min(cx + 1, ncx - 1)
-            # cells x_lo..x_hi of one row are adjacent in the sorted order
-            for s in range(start[yy * ncx + x_lo], start[yy * ncx + x_hi + 1]):
-                dx = xi - xs[s]
-                dy = yi - ys[s]
-                d2 = dx * dx + dy * dy
-                if d2 < r2max:
-                    r = math.sqrt(d2)  # the strict test on r itself, as the book does
-                    j = order[s]
-                    if r < radius and j != i:
-                        if k < cap:
-                            nbr[i, k] = j
-                            dist[i, k] = r
-                        k += 1
-        cnt[i] = k
-        # insertion sort of the row by index: canonical summation order
-        m = min(k, cap)
-        for a in range(1, m):
-            ja = nbr[i, a]
-            ra = dist[i, a]
-            b = a - 1
-            while b >= 0 and nbr[i, b] > ja:
-                nbr[i, b + 1] = nbr[i, b]
-                dist[i, b + 1] = dist[i, b]
-                b -= 1
-            nbr[i, b + 1] = ja
-            dist[i, b + 1] = ra
+    for b in prange(n_blocks(n)):
+        near_s = np.empty(most, np.int64)
+        near_d2 = np.empty(most)
+        js = np.empty(most, np.int64)
+        rs = np.empty(most)
+        for i in range(b * ROW_BLOCK, block_end(b, n)):
+            c = cell_of[i]
+            cx = c % ncx
+            cy = c // ncx
+            xi = x[i, 0]
+            yi = x[i, 1]
+            k = 0
+            for oy in range(-1, 2):
+                yy = cy + oy
+                if yy < 0 or yy >= ncy:
+                    continue
+                x_lo = max(cx - 1, 0)
+                x_hi = min(cx + 1, ncx - 1)
+                # cells x_lo..x_hi of one row are adjacent in the sorted order
+                for s in range(start[yy * ncx + x_lo], start[yy * ncx + x_hi + 1]):
+                    dx = xi - xs[s]
+                    dy = yi - ys[s]
+                    d2 = dx * dx + dy * dy
+                    near_s[k] = s
+                    near_d2[k] = d2
+                    k += d2 < r2max
+            m = 0
+            for q in range(k):
+                r = math.sqrt(near_d2[q])  # the strict test on r itself, as the book does
+                j = order[near_s[q]]
+                js[m] = j
+                rs[m] = r
+                m += r < radius and j != i
+            cnt[i] = m
+            # rank sort by index (indices are distinct): canonical summation order
+            for q in range(m):
+                rank = 0
+                for t in range(m):
+                    rank += js[t] < js[q]
+                if rank < cap:
+                    nbr[i, rank] = js[q]
+                    dist[i, rank] = rs[q]
 
 
 @njit(cache=True)
