@@ -85,8 +85,8 @@ def artificial_stress(rho: float, ux: float, uy: float, utx: float, uty: float
 def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr, cnt, w, f):
     """Density and volume: V_i = 1 / sum_j W_ij over all particles (self included) [m^2]; fluid
     rho = m/V [kg/m^3] and p from the EOS. Filters the candidates to the pairs 0 < r < 3h,
-    storing j, W_ij and F_ij (grad_i W_ij = F_ij x_ij); dmin = nearest fluid neighbour of
-    each fluid particle [m].
+    storing j and, for a fluid particle, F_ij (grad_i W_ij = F_ij x_ij), for a wall
+    particle W_ij; dmin = nearest fluid neighbour of each fluid particle [m].
     Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums."""
     radius = QUINTIC_SUPPORT * h
     inv_h = 1.0 / h
@@ -98,6 +98,7 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
         dxs, dys, rs, ws, fs = row_scratch(cap)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
+            fluid = i < n_fluid
             kernel_row(x, cand, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             total = w0
             near = math.inf
@@ -109,14 +110,18 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                 total += wij
                 keep = 0.0 < r < radius
                 near = min(near, r if (j < n_fluid and keep) else math.inf)
-                # branch-free compaction: always write, advance only for a real pair
+                # branch-free compaction: always write, advance only for a real pair; fluid
+                # rows keep F (the acceleration pass), wall rows W (the wall pass), so that
+                # 12 bytes per pair go to memory and back
                 nbr[i, k] = j
-                w[i, k] = wij
-                f[i, k] = fs[c]
+                if fluid:
+                    f[i, k] = fs[c]
+                else:
+                    w[i, k] = wij
                 k += keep
             cnt[i] = k
             vol[i] = 1.0 / total
-            if i < n_fluid:
+            if fluid:
                 rho[i] = mass / vol[i]
                 p[i] = equation_of_state(c0, rho0, rho[i])
             dmin[i] = near
