@@ -161,9 +161,16 @@ def test_stream_function_consistent_with_velocity(ref):
 
 
 def test_evaluation_matches_skfem_probes():
-    # The direct cell location and basis evaluation must equal scikit-fem's own probes.
+    # The direct cell location and the NumPy P2 evaluation (velocity) and scikit-fem's basis
+    # (stream function) must equal scikit-fem's own probes.
     small = solve_reference(8, 1.0)
-    p = np.random.default_rng(7).random((300, 2))
+    rng = np.random.default_rng(7)
+    xs = small.fem.xs
+    # random points, and points on the grid lines and diagonals (shared edges and vertices)
+    on_lines = np.column_stack([rng.choice(xs, 100), rng.random(100)])
+    t = rng.random(100)
+    p = np.vstack([rng.random((300, 2)), on_lines, on_lines[:, ::-1], np.column_stack([t, t]),
+                   np.column_stack([t, 1.0 - t])])
     u = (small.fem.ubasis.probes(p.T) @ small.fem.u_dofs).reshape(2, -1).T
     psi = small.fem.psibasis.probes(p.T) @ small.fem.psi_dofs
     np.testing.assert_allclose(small.velocity(p), u, rtol=0, atol=1e-14)

@@ -20,13 +20,14 @@ _PUBLIC = {
     "fields": ("FIELDS_FORMAT", "UNITS", "CaseFields", "compute_case", "process_case",
                "read_fields", "write_fields"),
     "metrics": ("case_history_curve", "case_metrics", "history_curve", "kinetic_energy_window",
-                "loglog_slope", "min_pair_distance", "read_metrics",
-                "sort_cases"),
+                "loglog_slope", "read_metrics", "sort_cases"),
+    "point_pairs": ("min_pair_distance", "pairs_within"),
     "verdicts": ("CLAIMS", "ERROR_MEASURES", "NOISE", "PRIMARY_ERROR", "evaluate",
                  "evaluate_per_scheme"),
     "statistics": ("Interval", "mean_interval", "ratio_interval", "wilson_interval"),
     "study_tables": ("build_tables", "seed_summary"),
-    "tables": ("profile_frame", "read_profiles", "write_csv", "write_json"),
+    "tables": ("columns_csv_text", "profile_columns", "profile_frame", "read_profiles",
+               "rows_to_columns", "write_columns_csv", "write_csv", "write_json"),
 }
 _MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
 

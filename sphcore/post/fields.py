@@ -12,7 +12,6 @@ from typing import Any
 
 import h5py
 import numpy as np
-import pandas as pd
 
 from ..io import RunData, atomic_output, open_checked, provenance
 from .centrelines import Band, Profile, _line_parts, band_noise, centreline_points, particle_band
@@ -26,7 +25,7 @@ from .interpolation import (
     select_states,
 )
 from .metrics import case_metrics
-from .tables import profile_frame, write_csv, write_json
+from .tables import profile_columns, rows_to_columns, write_columns_csv, write_json
 
 log = logging.getLogger("sphcore")
 
@@ -360,8 +359,8 @@ def process_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig,
     if series_path is not None:
         rows = [{**case_metrics(state), "instant": state.meta["instant"],
                  "time_s": state.meta["averaged_times_s"][-1]} for state in series]
-        write_csv(pd.DataFrame(rows), series_path)
+        write_columns_csv(rows_to_columns(rows), series_path)
     write_fields(fields_path, fields, series)
-    write_csv(profile_frame(fields), profiles_path)
+    write_columns_csv(profile_columns(fields), profiles_path)
     write_json(metrics, metrics_path)
     return metrics

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..io import RunData
 from ..solver.kernel_arrays import CUBIC_SUPPORT as SUPPORT
 from ..solver.kernel_arrays import cubic_w
+from .point_pairs import pairs_within
 
 log = logging.getLogger("sphcore")
 
@@ -45,12 +45,8 @@ def shepard_interpolate(x: np.ndarray, values: np.ndarray, volume: np.ndarray, h
     vals2 = vals[:, None] if flat else vals
     if x.shape[0] != vals2.shape[0] or x.shape[0] != np.shape(volume)[0]:
         raise ValueError("x, values and volume must have the same number of particles")
-    tree_points = cKDTree(points)
-    tree_particles = cKDTree(x)
-    pairs = tree_points.sparse_distance_matrix(tree_particles, SUPPORT * h,
-                                               output_type="ndarray")
-    rows, cols = pairs["i"].astype(np.intp), pairs["j"].astype(np.intp)
-    w = cubic_w(pairs["v"], float(h))
+    rows, cols, dist = pairs_within(points, x, SUPPORT * h)
+    w = cubic_w(dist, float(h))
     vw = np.asarray(volume, dtype=float)[cols] * w
     npts = points.shape[0]
     ksum = np.bincount(rows, weights=vw, minlength=npts)

@@ -10,13 +10,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-from scipy.spatial import cKDTree
 
 from ..params import DISTRIBUTIONS, SCHEMES
 from .config import ID_COLUMNS
+from .point_pairs import min_pair_distance
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .fields import CaseFields
 
 
@@ -45,16 +46,6 @@ def case_history_curve(fields: CaseFields) -> tuple[np.ndarray, np.ndarray]:
     """``history_curve`` of a case."""
     m = fields.meta
     return history_curve(fields.history, m["length"], m["lid_speed"], m["rho0"])
-
-
-def min_pair_distance(x: np.ndarray) -> float:
-    """Smallest distance between two of the points x (N, 2) (same unit as x)."""
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x).all(axis=1)]
-    if x.shape[0] < 2:
-        return math.nan
-    dist, _ = cKDTree(x).query(x, k=2)
-    return float(dist[:, 1].min())
 
 
 def kinetic_energy_window(time: np.ndarray, energy: np.ndarray, fraction: float = 0.1
@@ -144,6 +135,8 @@ def case_metrics(fields: CaseFields) -> dict[str, Any]:
 
 def read_metrics(paths: Iterable[str | Path]) -> pd.DataFrame:
     """metrics.json files -> one row per case (null -> NaN), sorted like the paper's grid."""
+    import pandas as pd
+
     rows = []
     for p in paths:
         with open(p) as fh:

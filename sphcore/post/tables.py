@@ -1,40 +1,111 @@
 """Tables and small files of the post step: the tidy profile table, atomic CSV and JSON writers
-and the reader that concatenates the per-case profiles."""
+and the reader that concatenates the per-case profiles.
+
+The ``fields`` step writes its CSV files without pandas (``write_columns_csv``): importing
+pandas took a quarter of that step's time."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from ..io import atomic_output
 from .config import ID_COLUMNS, PROFILE_COLUMNS
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .fields import CaseFields
 
 
-def profile_frame(fields: CaseFields) -> pd.DataFrame:
-    """Tidy centreline table of one case (columns ``PROFILE_COLUMNS``)."""
-    ids = {k: fields.meta[k] for k in ID_COLUMNS}
-    parts = []
+def profile_columns(fields: CaseFields) -> dict[str, list[Any]]:
+    """Tidy centreline table of one case as columns ``PROFILE_COLUMNS`` (one row per line,
+    source and coordinate; sources interpolated, particle, reference)."""
+    cols: dict[str, list[Any]] = {k: [] for k in PROFILE_COLUMNS}
     for line, prof in fields.profiles.items():
         for source, coord, value in (
             ("interpolated", prof.coordinate, prof.interpolated),
             ("particle", prof.band.coordinate, prof.band.value),
             ("reference", prof.coordinate, prof.reference),
         ):
-            parts.append(pd.DataFrame({"line": line, "coordinate_over_L": coord,
-                                       "value_over_U": value, "source": source}))
-    df = pd.concat(parts, ignore_index=True)
-    for k, v in reversed(ids.items()):
-        df.insert(0, k, v)
-    return df[list(PROFILE_COLUMNS)]
+            size = len(coord)
+            for k in ID_COLUMNS:
+                cols[k] += [fields.meta[k]] * size
+            cols["line"] += [line] * size
+            cols["coordinate_over_L"] += list(np.asarray(coord, dtype=float))
+            cols["value_over_U"] += list(np.asarray(value, dtype=float))
+            cols["source"] += [source] * size
+    return cols
+
+
+def profile_frame(fields: CaseFields) -> pd.DataFrame:
+    """``profile_columns`` as a DataFrame."""
+    import pandas as pd
+
+    return pd.DataFrame(profile_columns(fields))
+
+
+def rows_to_columns(rows: Sequence[Mapping[str, Any]]) -> dict[str, list[Any]]:
+    """Rows (mappings) as columns in first-seen key order; a key a row lacks is missing there."""
+    names = list(dict.fromkeys(k for row in rows for k in row))
+    return {k: [row.get(k) for row in rows] for k in names}
+
+
+def _missing(value: Any) -> bool:
+    return value is None or (isinstance(value, float | np.floating) and math.isnan(value))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and \
+        not isinstance(value, bool | np.bool_)
+
+
+def _column_text(values: Sequence[Any]) -> list[str]:
+    """One column's cells as pandas writes them: shortest round-trip floats, missing values
+    empty, and a numeric column with any float or missing value written as floats throughout
+    (pandas stores it as float64)."""
+    present = [v for v in values if not _missing(v)]
+    numeric = bool(present) and all(_is_number(v) for v in present)
+    as_float = numeric and (len(present) < len(values)
+                            or any(isinstance(v, float | np.floating) for v in present))
+    out = []
+    for v in values:
+        if _missing(v):
+            out.append("")
+        elif as_float:
+            out.append(repr(float(v)))
+        elif isinstance(v, np.generic):
+            out.append(str(v.item()))
+        else:
+            out.append(str(v))
+    return out
+
+
+def columns_csv_text(columns: Mapping[str, Sequence[Any]]) -> str:
+    """The CSV text pandas' ``DataFrame(columns).to_csv(index=False)`` writes for these
+    columns of equal length (numbers, bools, strings, missing values)."""
+    lengths = {len(v) for v in columns.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"columns of different lengths: {sorted(lengths)}")
+    cells = [_column_text(list(v)) for v in columns.values()]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(list(columns))
+    writer.writerows(zip(*cells, strict=True))
+    return buf.getvalue()
+
+
+def write_columns_csv(columns: Mapping[str, Sequence[Any]], path: str | Path) -> None:
+    """Write columns as CSV atomically (temporary name, then rename), without pandas."""
+    with atomic_output(path) as tmp:
+        tmp.write_text(columns_csv_text(columns))
 
 
 def write_csv(df: pd.DataFrame, path: str | Path) -> None:
@@ -63,6 +134,8 @@ def write_json(obj: Mapping[str, Any], path: str | Path) -> None:
 
 def read_profiles(paths: Iterable[str | Path]) -> pd.DataFrame:
     """Concatenate per-case profiles.csv files into one tidy table."""
+    import pandas as pd
+
     frames = [pd.read_csv(p) for p in paths]
     if not frames:
         return pd.DataFrame(columns=list(PROFILE_COLUMNS))

@@ -3,10 +3,12 @@ rectangle, and the direct location of points in it (docs/reference.md, Discretis
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from skfem import MeshTri
+
+if TYPE_CHECKING:  # scikit-fem loads on first use: evaluating a stored reference needs none
+    from skfem import MeshTri
 
 # Points this far outside the unit square are treated as round-off and clipped onto it.
 _OUTSIDE_TOL = 1e-10
@@ -48,6 +50,8 @@ def _cavity_mesh(xs: np.ndarray) -> MeshTri:
     Triangle number ``sub * n**2 + i * n + j`` is the bottom (sub 0), right (1), top (2) or
     left (3) triangle of rectangle (i, j), i counting in x and j in y; ``_locate`` relies on it.
     """
+    from skfem import MeshTri
+
     n = len(xs) - 1
     gx, gy = np.meshgrid(xs, xs, indexing="ij")
     cx, cy = np.meshgrid(0.5 * (xs[:-1] + xs[1:]), 0.5 * (xs[:-1] + xs[1:]), indexing="ij")

@@ -7,12 +7,13 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from skfem import Basis, ElementTriP2, ElementTriP3, ElementVector
 
 from .mesh import _as_points, _cavity_mesh, _locate
+from .p2_field import p2_velocity
 
-if TYPE_CHECKING:  # pandas and scipy.optimize load lazily: the fields step needs neither
-    import pandas as pd
+if TYPE_CHECKING:  # pandas, scipy.optimize and scikit-fem load lazily: the fields step needs
+    import pandas as pd  # none of them (it evaluates the velocity with p2_velocity)
+    from skfem import Basis
 
 
 class CavityField:
@@ -20,6 +21,9 @@ class CavityField:
 
     Built from the grid lines ``xs`` and the degree-of-freedom vectors; everything else (mesh,
     numbering) follows deterministically, which is what makes the stored reference reloadable.
+    The velocity is evaluated in NumPy (``p2_velocity``) from the mesh's triangles and the
+    velocity dofs of each triangle (``cell_dofs``, taken from the solve or the reference file);
+    the gradient and the stream function build scikit-fem bases on first use.
     """
 
     def __init__(
@@ -28,23 +32,51 @@ class CavityField:
         u_dofs: np.ndarray,
         psi_dofs: np.ndarray,
         bases: tuple[Basis, Basis] | None = None,
+        cell_dofs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.xs = np.asarray(xs, dtype=float)
-        if bases is None:
+        self.u_dofs = np.asarray(u_dofs, dtype=float)
+        self.psi_dofs = np.asarray(psi_dofs, dtype=float)
+        self._bases = bases
+        if cell_dofs is None:
+            ubasis = self.ubasis
+            cell_dofs = (ubasis.mesh.p, ubasis.mesh.t, ubasis.element_dofs)
+        self.points, self.triangles, self.velocity_cell_dofs = (np.asarray(a) for a in cell_dofs)
+        if self.u_dofs.shape != (int(self.velocity_cell_dofs.max()) + 1,):
+            raise ValueError(
+                "degree-of-freedom vectors do not match the mesh built from the grid lines: "
+                f"velocity {self.u_dofs.shape} vs ({int(self.velocity_cell_dofs.max()) + 1},).")
+
+    @property
+    def ubasis(self) -> Basis:
+        """The scikit-fem P2 vector basis (built on first use)."""
+        return self._fem_bases()[0]
+
+    @property
+    def psibasis(self) -> Basis:
+        """The scikit-fem P3 basis of the stream function (built on first use)."""
+        return self._fem_bases()[1]
+
+    @property
+    def mesh(self) -> Any:
+        """The scikit-fem mesh (built on first use)."""
+        return self.ubasis.mesh
+
+    def _fem_bases(self) -> tuple[Basis, Basis]:
+        if self._bases is None:
+            from skfem import Basis, ElementTriP2, ElementTriP3, ElementVector
+
             mesh = _cavity_mesh(self.xs)
             # Evaluation needs only the numbering and the mapping: a cheap quadrature will do.
             ubasis = Basis(mesh, ElementVector(ElementTriP2()), intorder=1)
-            bases = (ubasis, ubasis.with_element(ElementTriP3()))
-        self.ubasis, self.psibasis = bases
-        self.mesh = self.ubasis.mesh
-        self.u_dofs = np.asarray(u_dofs, dtype=float)
-        self.psi_dofs = np.asarray(psi_dofs, dtype=float)
-        if self.u_dofs.shape != (self.ubasis.N,) or self.psi_dofs.shape != (self.psibasis.N,):
-            raise ValueError(
-                "degree-of-freedom vectors do not match the mesh built from the grid lines: "
-                f"velocity {self.u_dofs.shape} vs ({self.ubasis.N},), "
-                f"stream function {self.psi_dofs.shape} vs ({self.psibasis.N},)."
-            )
+            psibasis = ubasis.with_element(ElementTriP3())
+            if self.u_dofs.shape != (ubasis.N,) or self.psi_dofs.shape != (psibasis.N,):
+                raise ValueError(
+                    "degree-of-freedom vectors do not match the mesh built from the grid "
+                    f"lines: velocity {self.u_dofs.shape} vs ({ubasis.N},), "
+                    f"stream function {self.psi_dofs.shape} vs ({psibasis.N},).")
+            self._bases = (ubasis, psibasis)
+        return self._bases
 
     def _scalar_basis(
         self, elem: Any, nbfun: int, pts: np.ndarray, cells: np.ndarray
@@ -54,33 +86,31 @@ class CavityField:
         local = mapping.invF(pts.T[:, :, None], tind=cells)
         return [elem.gbasis(mapping, local, k, tind=cells)[0] for k in range(nbfun)]
 
-    def _velocity_parts(self, points: Any, gradient: bool) -> np.ndarray:
+    def velocity_gradient(self, points: Any) -> np.ndarray:
+        """(M, 2) points -> (M, 2, 2) velocity gradient, ``[m, a, b] = d u_a / d x_b`` (U/L)."""
+        from skfem import ElementTriP2
+
         pts = _as_points(points)
         cells = _locate(self.xs, pts)
         phis = self._scalar_basis(ElementTriP2(), self.ubasis.Nbfun // 2, pts, cells)
         # ElementVector numbers the local dofs component-fastest: (phi_0 e_x, phi_0 e_y, ...).
         dofs = self.ubasis.element_dofs[:, cells]
         coef = self.u_dofs[dofs].reshape(len(phis), 2, -1)
-        if gradient:
-            out = np.zeros((len(pts), 2, 2))
-            for k, phi in enumerate(phis):
-                out += coef[k].T[:, :, None] * phi.grad[:, :, 0].T[:, None, :]
-            return out
-        out = np.zeros((len(pts), 2))
+        out = np.zeros((len(pts), 2, 2))
         for k, phi in enumerate(phis):
-            out += coef[k].T * np.asarray(phi)[:, 0, None]
+            out += coef[k].T[:, :, None] * phi.grad[:, :, 0].T[:, None, :]
         return out
 
     def velocity(self, points: Any) -> np.ndarray:
         """(M, 2) points in x/L, y/L -> (M, 2) velocity (u/U, v/U)."""
-        return self._velocity_parts(points, gradient=False)
-
-    def velocity_gradient(self, points: Any) -> np.ndarray:
-        """(M, 2) points -> (M, 2, 2) velocity gradient, ``[m, a, b] = d u_a / d x_b`` (U/L)."""
-        return self._velocity_parts(points, gradient=True)
+        pts = _as_points(points)
+        return p2_velocity(self.points, self.triangles, self.velocity_cell_dofs, self.u_dofs,
+                           pts, _locate(self.xs, pts))
 
     def stream_function(self, points: Any) -> np.ndarray:
         """(M, 2) points in x/L, y/L -> (M,) stream function psi/(U L)."""
+        from skfem import ElementTriP3
+
         pts = _as_points(points)
         cells = _locate(self.xs, pts)
         phis = self._scalar_basis(ElementTriP3(), self.psibasis.Nbfun, pts, cells)

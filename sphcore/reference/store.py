@@ -12,7 +12,8 @@ import numpy as np
 from ..io import write_atomically
 from .sample import CavityField, Reference, centrelines, summary
 
-FORMAT_VERSION = 1
+# 2: the fem group holds each triangle's velocity dofs, so that loading needs no scikit-fem
+FORMAT_VERSION = 2
 
 
 _SCALARS = ("psi_min", "vortex_x", "vortex_y", "corner_eddy_psi", "corner_eddy_x",
@@ -98,8 +99,10 @@ def write_reference(
             g.create_dataset("grid_lines", data=ref.fem.xs).attrs["units"] = "L"
             g.create_dataset("velocity_dofs", data=ref.fem.u_dofs).attrs["units"] = "U"
             g.create_dataset("psi_dofs", data=ref.fem.psi_dofs).attrs["units"] = "U L"
-            g.create_dataset("points", data=ref.fem.mesh.p).attrs["units"] = "L"
-            g.create_dataset("triangles", data=ref.fem.mesh.t)
+            g.create_dataset("points", data=ref.fem.points).attrs["units"] = "L"
+            g.create_dataset("triangles", data=ref.fem.triangles)
+            g.create_dataset("velocity_cell_dofs", data=ref.fem.velocity_cell_dofs).attrs[
+                "layout"] = "(12, triangles): phi_0 e_x, phi_0 e_y, ... (ElementTriP2 order)"
 
     write_atomically(out_dir / "stokes.h5", write_h5)
     write_atomically(out_dir / "centreline_u.csv", lambda p: cu.to_csv(p, index=False))
@@ -113,9 +116,9 @@ def write_reference(
 def load_reference(path: Path) -> Reference:
     """Rebuild the :class:`Reference` stored in ``stokes.h5`` (non-dimensional units).
 
-    The mesh is rebuilt from the stored grid lines and the stored P2 velocity and P3 stream
-    function degrees of freedom are evaluated on it, so ``velocity`` and ``stream_function``
-    reproduce the solved reference to round-off (not an interpolant of the sample grid).
+    The velocity is evaluated from the stored mesh, triangle dofs and P2 degrees of freedom;
+    the stream function rebuilds the mesh from the stored grid lines (scikit-fem) on first use.
+    Both reproduce the solved reference to round-off (not an interpolant of the sample grid).
     """
     path = Path(path)
     if not path.is_file():
@@ -126,6 +129,7 @@ def load_reference(path: Path) -> Reference:
                 raise ValueError("format version differs")
             g = f["fem"]
             xs, u_dofs, psi_dofs = g["grid_lines"][()], g["velocity_dofs"][()], g["psi_dofs"][()]
+            cell_dofs = (g["points"][()], g["triangles"][()], g["velocity_cell_dofs"][()])
             attrs = dict(f.attrs)
     except (OSError, KeyError, ValueError) as err:
         raise ValueError(
@@ -134,7 +138,7 @@ def load_reference(path: Path) -> Reference:
         ) from None
     re = float(attrs["re"])
     return Reference(
-        fem=CavityField(xs, u_dofs, psi_dofs),
+        fem=CavityField(xs, u_dofs, psi_dofs, cell_dofs=cell_dofs),
         mesh=str(attrs["mesh"]),
         re=None if np.isnan(re) else re,
         n_cells=int(attrs["n_cells"]),
