@@ -23,6 +23,16 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
     if "numba" in _sys.modules:  # imported first: its config has already read the environment
         _sys.modules["numba"].config.CACHE_DIR = _os.environ["NUMBA_CACHE_DIR"]
 
+# Compiled code is filed by its path inside the package (solver/jit_cache.py), so that another
+# checkout of the same sources finds it; files outside the package keep Numba's own locators.
+if "NUMBA_CACHE_LOCATOR_CLASSES" not in _os.environ:
+    _os.environ["NUMBA_CACHE_LOCATOR_CLASSES"] = (
+        "sphcore.solver.jit_cache.PackageRelativeCacheLocator,UserProvidedCacheLocator,"
+        "InTreeCacheLocator,UserWideCacheLocator,IPythonCacheLocator,ZipCacheLocator")
+    if "numba" in _sys.modules:
+        _sys.modules["numba"].config.CACHE_LOCATOR_CLASSES = \
+            _os.environ["NUMBA_CACHE_LOCATOR_CLASSES"]
+
 # Numba's OpenMP layer (GNU libgomp here) keeps idle threads spinning at each parallel region's
 # barrier (300,000 spins by default): with a few short regions per step, one core taken by another
 # job made --threads 2 ten times slower than --threads 1, while passive waiting (no spin) cost

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import time
@@ -46,3 +47,39 @@ def test_a_second_use_in_the_same_process_does_not_wait(tmp_path: Path) -> None:
                                   env=env, timeout=60, check=True).stdout)
     holder.communicate(timeout=60)
     assert waited < 0.5
+
+
+PROBE = """
+from numba import njit
+
+
+@njit(cache=True)
+def triple(x):
+    return 3.0 * x
+"""
+
+USE_PROBE = """
+import sphcore
+from sphcore import cache_probe
+assert cache_probe.__file__.startswith(__import__("sys").argv[1]), cache_probe.__file__
+assert cache_probe.triple(2.0) == 6.0
+print(sum(cache_probe.triple.stats.cache_hits.values()))
+"""
+
+
+def test_a_second_checkout_of_the_same_sources_reuses_the_compiled_code(tmp_path: Path) -> None:
+    # Two copies of the package at different paths, with the same compiled probe function:
+    # the first compiles it, the second must load it from the shared cache directory.
+    package = Path(__file__).resolve().parents[1] / "sphcore"
+    cache = tmp_path / "cache"
+    hits = []
+    for name in ("first", "second"):
+        root = tmp_path / name
+        shutil.copytree(package, root / "sphcore", ignore=shutil.ignore_patterns("__pycache__"))
+        (root / "sphcore" / "cache_probe.py").write_text(PROBE)
+        env = {"NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin", "PYTHONPATH": str(root)}
+        out = subprocess.run([sys.executable, "-c", USE_PROBE, str(root)], capture_output=True,
+                             text=True, env=env, cwd=tmp_path, timeout=300, check=True)
+        hits.append(int(out.stdout.split()[-1]))
+    assert hits == [0, 1], f"cache hits of the probe: first copy {hits[0]}, second {hits[1]}"
+    assert (cache / "sphcore").is_dir()  # filed by package-relative path, not absolute path
