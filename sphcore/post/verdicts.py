@@ -51,23 +51,37 @@ class Sample:
     def __init__(self, table: pd.DataFrame) -> None:
         self.table = table
         self.complete = table[table["status"] == "complete"] if not table.empty else table
+        # the claims ask for the same few case groups many times: split the tables once
+        self._complete_groups = _groups(self.complete.set_index("seed", drop=False))
+        self._groups = _groups(table)
 
     def values(self, measure: str, dist: str, n: int, relaxed: bool = False) -> pd.Series:
         """The measure over seeds (indexed by seed) of the complete runs of one case group."""
         t = self.complete
         if t.empty or measure not in t:
             return pd.Series(dtype=float)
-        sel = t[(t["distribution"] == dist) & (t["n"] == n) & (t["relaxed"] == relaxed)]
-        return sel.set_index("seed")[measure].astype(float)
+        sel = self._complete_groups.get((dist, n, relaxed))
+        if sel is None:
+            sel = t.iloc[:0].set_index("seed")
+        return sel[measure].astype(float)
 
     def divergence(self, dist: str, n: int, relaxed: bool = False) -> Interval:
         """The share of diverged runs of a case group, with its Wilson interval."""
-        t = self.table
-        sel = t[(t["distribution"] == dist) & (t["n"] == n) & (t["relaxed"] == relaxed)]
+        sel = self._groups.get((dist, n, relaxed))
+        if sel is None:
+            sel = self.table.iloc[:0]
         return wilson_interval(int((sel["status"] != "complete").sum()), len(sel))
 
     def seeds(self) -> int:
         return int(self.table["seed"].nunique()) if not self.table.empty else 0
+
+
+def _groups(table: pd.DataFrame) -> dict[tuple, pd.DataFrame]:
+    """The rows of each (distribution, n, relaxed) group, in table order."""
+    if table.empty:
+        return {}
+    return {(d, n, bool(r)): g for (d, n, r), g in
+            table.groupby(["distribution", "n", "relaxed"], sort=False)}
 
 
 def answer(ratio: Interval, threshold: float) -> str:
