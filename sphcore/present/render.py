@@ -13,7 +13,14 @@ from typing import Any
 import pandas as pd
 
 from ..io import write_atomically
-from .formatting import PathLike, _block, _read_csv, column_formatter, fmt
+from .formatting import (
+    PathLike,
+    _block,
+    _read_csv,
+    column_formatter,
+    fmt,
+    prepare_compact_pngs,
+)
 from .names import CAPTIONS
 from .provenance import provenance_section
 from .report_answer import answer_section, post_config, without_n
@@ -354,13 +361,16 @@ def render_report(
     out_pdf: PathLike | None,
     *,
     template: PathLike = DEFAULT_TEMPLATE,
+    workers: int = 1,
     **inputs: Any,
 ) -> dict[str, Any]:
     """Gather the inputs (``inputs``: the keyword arguments of ``gather``), write the
     self-contained HTML and (unless ``out_pdf`` is None) the PDF rendered from the same
     template (the HTML with the animations, the PDF with the frame strips instead); both are
     written under a temporary name and renamed. Returns the context: its ``notes`` list what
-    was missing, ``layout`` the PDF's page facts, ``html_bytes`` the HTML's size."""
+    was missing, ``layout`` the PDF's page facts, ``html_bytes`` the HTML's size.
+    ``workers``: threads that re-encode the embedded figures first."""
+    prepare_compact_pngs(list(figures.values()), workers)
     context = gather(metrics, claims, figures, reference_summary, **inputs)
     # the web page carries the animations, the PDF the frame strips: neither the other's bytes
     text = render_html(context, template, medium="screen")

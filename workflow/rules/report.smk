@@ -60,6 +60,8 @@ rule report:
         code=source_hash(("present",)),
     log:
         "logs/report.log",
+    # the figures are re-encoded on two threads; the report is the study's last job
+    threads: 2
     conda:
         ENV
     script:

@@ -49,6 +49,7 @@ def main(smk: Any) -> None:
             config_files=smk.config.get("_config_files", []),
             repo_dir=Path.cwd(),
             sensitivity=next((p for p in sensitivity if p.endswith(".csv")), None),
+            workers=smk.threads,
         )
     except (OSError, ValueError) as exc:
         log.error("report failed: %s", exc)
