@@ -120,8 +120,9 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
                 wij = ws[c]
                 num += mass[j] * wij
                 den += vol_old[j] * wij
-                near = min(near, r if (j < n_fluid and r < radius) else math.inf)
-                # branch-free compaction: always write, advance only for a real pair
+                # branch-free (& rather than the short-circuit `and`): always write, advance
+                # only for a real pair
+                near = min(near, r if (j < n_fluid) & (r < radius) else math.inf)
                 nbr[i, k] = j
                 w[i, k] = wij
                 f[i, k] = fs[c]

@@ -123,10 +123,15 @@ def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs,
     u_keep = u[:nf].copy()
     ut_keep = ut[:nf].copy()
     for s in range(nsteps):
-        x_keep[:, :] = x[:nf]
-        u_keep[:, :] = u[:nf]
-        ut_keep[:, :] = ut[:nf]
         for i in range(nf):
+            # the state before the step, kept in the loop that overwrites it (1 % of a step
+            # against separate slice copies)
+            x_keep[i, 0] = x[i, 0]
+            x_keep[i, 1] = x[i, 1]
+            u_keep[i, 0] = u[i, 0]
+            u_keep[i, 1] = u[i, 1]
+            ut_keep[i, 0] = ut[i, 0]
+            ut_keep[i, 1] = ut[i, 1]
             u[i, 0] += half * a[i, 0]  # 1. kick
             u[i, 1] += half * a[i, 1]
             ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity

@@ -99,6 +99,10 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             fluid = i < n_fluid
+            # fluid rows keep F (the acceleration pass), wall rows W (the wall pass), so
+            # that 12 bytes per pair go to memory and back; chosen once per row, not per pair
+            dst = f if fluid else w
+            vals = fs if fluid else ws
             kernel_row(x, cand, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             total = w0
             near = math.inf
@@ -108,16 +112,12 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                 r = rs[c]
                 wij = ws[c]
                 total += wij
-                keep = 0.0 < r < radius
-                near = min(near, r if (j < n_fluid and keep) else math.inf)
-                # branch-free compaction: always write, advance only for a real pair; fluid
-                # rows keep F (the acceleration pass), wall rows W (the wall pass), so that
-                # 12 bytes per pair go to memory and back
+                # branch-free (& rather than the short-circuit `and`, 10 % of the pass):
+                # always write, advance only for a real pair
+                keep = (0.0 < r) & (r < radius)
+                near = min(near, r if (j < n_fluid) & keep else math.inf)
                 nbr[i, k] = j
-                if fluid:
-                    f[i, k] = fs[c]
-                else:
-                    w[i, k] = wij
+                dst[i, k] = vals[c]
                 k += keep
             cnt[i] = k
             vol[i] = 1.0 / total

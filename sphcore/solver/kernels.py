@@ -131,5 +131,5 @@ def quintic_pair(r: float, radius: float, inv_h: float, sigma: float) -> tuple[f
     t1s = t1 * t1
     w = sigma * (t3s * t3s * t3 - 6.0 * t2s * t2s * t2 + 15.0 * t1s * t1s * t1)
     dw = -5.0 * sigma * inv_h * (t3s * t3s - 6.0 * t2s * t2s + 15.0 * t1s * t1s)
-    keep = 0.0 < r < radius
+    keep = (0.0 < r) & (r < radius)
     return (w if keep else 0.0), (dw / max(r, 1e-300) if keep else 0.0)

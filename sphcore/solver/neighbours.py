@@ -104,7 +104,7 @@ def _fill_rows(x, radius, start, order, cell_of, ncx, ncy, nbr, dist, cnt):
                 j = order[near_s[q]]
                 js[m] = j
                 rs[m] = r
-                m += r < radius and j != i
+                m += (r < radius) & (j != i)
             cnt[i] = m
             # rank sort by index (indices are distinct): canonical summation order
             for q in range(m):
