@@ -3,8 +3,7 @@ and tables, all non-dimensional (every definition: docs/postprocessing.md)."""
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from ..lazy_names import lazy_namespace
 
 # The modules' public names are available here too (``from sphcore.post import PostConfig``),
 # each module loaded on first use: importing ``sphcore.post.config`` to build the workflow's DAG
@@ -29,19 +28,4 @@ _PUBLIC = {
     "tables": ("columns_csv_text", "profile_columns", "profile_frame", "read_profiles",
                "rows_to_columns", "write_columns_csv", "write_csv", "write_json"),
 }
-_MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str) -> Any:
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__all__, __getattr__, __dir__ = lazy_namespace(__name__, _PUBLIC, globals())
