@@ -182,12 +182,13 @@ def embed_png(path: PathLike, compact: bool = False) -> str:
     """``path`` as a base64 ``data:image/png`` URI; ValueError when it is not a PNG file.
     ``compact``: re-encode with a 256-colour palette when that is smaller (plots have few
     colours; a third of the bytes, the look unchanged), keeping the HTML report small."""
-    data = Path(path).read_bytes()
-    if not data.startswith(PNG_SIGNATURE):
-        raise ValueError(f"{path} is not a PNG file")
-    if compact:
-        made = _COMPACT.get(_png_key(path))
-        data = made if made is not None else _palette_png(data)
+    data = _COMPACT.get(_png_key(path)) if compact else None  # made ahead: a PNG already
+    if data is None:
+        data = Path(path).read_bytes()
+        if not data.startswith(PNG_SIGNATURE):
+            raise ValueError(f"{path} is not a PNG file")
+        if compact:
+            data = _palette_png(data)
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 

@@ -165,14 +165,14 @@ def _refine_extremum(
     The objective is scaled by its starting value so that the stopping rule (simplex edge
     below 1e-11, simplex values within 1e-15 relative) is independent of the magnitude.
     """
+    from scipy.optimize import minimize
+
     scale = abs(float(f(start[None, :])[0])) or 1.0
 
     def objective(z: np.ndarray) -> float:
         return sign * float(f(np.clip(z, lower, upper)[None, :])[0]) / scale
 
     simplex = np.array([start, start + [step, 0.0], start + [0.0, step]])
-    from scipy.optimize import minimize
-
     opt = minimize(
         objective,
         start,
@@ -190,10 +190,10 @@ def _line_extremum(
 
     Refined by a bounded scalar search between the neighbours of the best sample.
     """
-    k = int(np.argmin(sign * values))
-    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
     from scipy.optimize import minimize_scalar
 
+    k = int(np.argmin(sign * values))
+    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
     opt = minimize_scalar(lambda z: sign * f(z), bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-12})
     if opt.fun <= sign * values[k]:
@@ -207,12 +207,12 @@ def centrelines(ref: Reference, line_n: int = 101) -> tuple[pd.DataFrame, pd.Dat
     Returns ``(u along x = 1/2 with columns y_over_L, u_over_U;
     v along y = 1/2 with columns x_over_L, v_over_U)``, non-dimensional.
     """
+    import pandas as pd
+
     s = np.linspace(0.0, 1.0, line_n)
     half = np.full_like(s, 0.5)
     u = ref.velocity(np.column_stack((half, s)))[:, 0]
     v = ref.velocity(np.column_stack((s, half)))[:, 1]
-    import pandas as pd
-
     return (pd.DataFrame({"y_over_L": s, "u_over_U": u}),
             pd.DataFrame({"x_over_L": s, "v_over_U": v}))
 

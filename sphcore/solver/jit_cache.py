@@ -11,7 +11,6 @@ Selected through Numba's NUMBA_CACHE_LOCATOR_CLASSES (set in sphcore/__init__.py
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from numba.core.caching import UserProvidedCacheLocator
@@ -32,10 +31,6 @@ class PackageRelativeCacheLocator(UserProvidedCacheLocator):
     @classmethod
     def from_function(cls, py_func, py_file: str):  # noqa: ANN001, ANN206 (Numba's signature)
         """A locator for functions defined in this package, None for any other."""
-        try:
-            Path(py_file).resolve().relative_to(PACKAGE_DIR)
-        except (ValueError, OSError):
+        if not Path(py_file).resolve().is_relative_to(PACKAGE_DIR):
             return None
-        if not os.path.isfile(py_file):
-            return None
-        return super().from_function(py_func, py_file)
+        return super().from_function(py_func, py_file)  # None for a file that does not exist
