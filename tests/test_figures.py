@@ -157,6 +157,20 @@ def test_save_figure_writes_png_and_pdf(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.pdf", "a.png"]
 
 
+def test_every_format_shows_the_layout_of_the_first(tmp_path):
+    """The PDF is not laid out again: its axes sit where the PNG's constrained layout put
+    them (laying out again for the PDF renderer moves them by its own text metrics)."""
+    def positions(fig):
+        return [tuple(ax.get_position().bounds) for ax in fig.axes]
+
+    fig = F.fig_reference(GRID, np.ones((10, 10)), np.zeros((10, 10)))
+    fig.savefig(tmp_path / "alone.png", dpi=50)
+    png_layout = positions(fig)
+    fig = F.fig_reference(GRID, np.ones((10, 10)), np.zeros((10, 10)))
+    F.save_figure(fig, [tmp_path / "a.png", tmp_path / "a.pdf"], dpi=50)
+    assert positions(fig) == png_layout
+
+
 def synthetic_case(distribution: str, n: int, relaxed: bool = False) -> A.CaseFields:
     """CaseFields of a run whose particles carry u = y, v = 0 (no solver involved)."""
     import json
