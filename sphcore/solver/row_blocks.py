@@ -6,14 +6,16 @@ time: the split pass is 1.7x faster and gives the same bits (IEEE sqrt, +, x, / 
 per element whatever the vector width, and no sum changes order).
 
 Particles are taken in blocks of ROW_BLOCK so that each block allocates its scratch once; a
-particle's result does not depend on its block or thread.
+particle's result does not depend on its block or thread. Each scratch array is allocated in a
+statement of its own in the pass: arrays unpacked from a tuple (a helper returning five
+arrays) kept the compiler from vectorising the loops that write them (the paper density pass
+ran 1.14x and the split tvf acceleration pass 1.2x faster without the tuple, measured).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
@@ -52,9 +54,3 @@ def kernel_row(x, cand, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) 
         r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
         rs[c] = r
         ws[c], fs[c] = pair(r, radius, inv_h, sigma)
-
-
-@njit(cache=True, inline="always")
-def row_scratch(cap: int):
-    """A block's scratch for kernel_row: dxs, dys, rs, ws, fs, each of length cap."""
-    return np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
