@@ -11,7 +11,6 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import jsonschema
 import yaml
 
 if TYPE_CHECKING:
@@ -88,6 +87,9 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
 
     Raises ConfigError with one sentence naming the offending key and what to do.
     """
+    import jsonschema  # here: the jobs that import this module only for their case need no
+    # schema validation, and jsonschema takes 0.09 s to import
+
     schema = yaml.safe_load(Path(schema_path).read_text())
     bad = _non_finite(config)
     if bad is not None:
