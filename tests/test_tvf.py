@@ -66,11 +66,14 @@ def numba_evaluate(fluid_x, fluid_u, fluid_ut, wall_x, wall_u, params: TVFParams
     ghost = np.zeros((nt, 2))
     a = np.zeros((nt, 2))
     ab = np.zeros((nt, 2))
+    stress = np.zeros((nt, 4))
     # deliberately small rows: they must grow
-    evaluate(k, x, u, ut, u, rho, p, new_verlet_rows(nt, 4), new_pair_rows(nt, 4), vol,
-             np.zeros(nt), ghost, np.zeros((nt, 4)), a, ab)
+    _, pairs, _ = evaluate(k, x, u, ut, u, rho, p, new_verlet_rows(nt, 4), new_pair_rows(nt, 4),
+                           vol, np.zeros(nt), ghost, stress, a, ab)
     return dict(V=vol, rho=rho[:nf], p=p[:nf], p_wall=p[nf:], rho_wall=rho[nf:],
-                u_ghost=ghost[nf:], a=a[:nf], ab=ab[:nf])
+                u_ghost=ghost[nf:], a=a[:nf], ab=ab[:nf],
+                all=dict(k=k, x=x, u=u, vol=vol, rho=rho, p=p, ghost=ghost, stress=stress,
+                         pairs=pairs))
 
 
 def lattice(n: int, params: TVFParams):
@@ -149,6 +152,50 @@ def test_kick_drift_kick_matches_the_transcription() -> None:
     np.testing.assert_allclose(res.snapshots[-1][1]["transport_velocity"], ref["ut"], rtol=0,
                                atol=1e-12 * np.abs(ref["ut"]).max())
     np.testing.assert_allclose(got.rho[:nf], ref["rho"], rtol=1e-13)
+
+
+def test_acceleration_sums_are_those_of_the_one_loop_form() -> None:
+    """The acceleration pass sums each row's pair terms in a loop of their own (a wall pair's
+    stress term there is +0.0). Bit for bit, that is the one-loop form: for each j in
+    ascending order, pressure, background, then viscosity (fluid j) or no slip (wall j),
+    then the artificial stress (fluid j), each term one rounding as written in TVF.md."""
+    n = 8
+    params, parts, u, ut = disordered(n)
+    nf = parts.n_fluid
+    got = numba_evaluate(parts.x[:nf], u, ut, parts.x[nf:], parts.v[nf:], params, n)
+    e = got["all"]
+    k, x, uu, vol, rho, p, ghost, s = (e[name] for name in
+                                       ("k", "x", "u", "vol", "rho", "p", "ghost", "stress"))
+    nbr, cnt, _, f = e["pairs"]
+    eps_h2 = k.viscous_eps * k.h * k.h
+    walls_seen = 0
+    for i in range(nf):
+        ax = ay = bx = by = 0.0
+        for c in range(cnt[i]):
+            j = int(nbr[i, c])
+            dx, dy = x[i, 0] - x[j, 0], x[i, 1] - x[j, 1]
+            wx, wy = f[i, c] * dx, f[i, c] * dy
+            g = (vol[i] * vol[i] + vol[j] * vol[j]) / k.mass
+            inv = 1.0 / (rho[i] + rho[j])
+            pt = (rho[j] * p[i] + rho[i] * p[j]) * inv
+            eta = 2.0 * k.nu * rho[i] * rho[j] * inv
+            ax -= g * pt * wx
+            ay -= g * pt * wy
+            bx -= g * wx
+            by -= g * wy
+            gv = g * (eta * (dx * wx + dy * wy) / (dx * dx + dy * dy + eps_h2))
+            if j < nf:
+                ax += gv * (uu[i, 0] - uu[j, 0])
+                ay += gv * (uu[i, 1] - uu[j, 1])
+                ax += 0.5 * g * ((s[i, 0] + s[j, 0]) * wx + (s[i, 1] + s[j, 1]) * wy)
+                ay += 0.5 * g * ((s[i, 2] + s[j, 2]) * wx + (s[i, 3] + s[j, 3]) * wy)
+            else:
+                walls_seen += 1
+                ax += gv * (uu[i, 0] - ghost[j, 0])
+                ay += gv * (uu[i, 1] - ghost[j, 1])
+        assert (ax, ay) == tuple(got["a"][i]), i
+        assert (k.pb * bx, k.pb * by) == tuple(got["ab"][i]), i
+    assert walls_seen > 100  # the rows next to the walls take the wall branch
 
 
 def test_fluid_pair_terms_conserve_momentum() -> None:

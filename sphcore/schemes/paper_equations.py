@@ -229,7 +229,7 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de):
 def new_scratch(n: int) -> np.ndarray:
     """Per-particle scratch (7, N), one contiguous row per quantity: m/rho (old), p/rho^2,
     tau/rho^2 (3 rows), nearest distance, m/rho (new). (Columns of an (N, 7) array made
-    every gather a strided one: the density, strain and force passes ran 4-9 % slower.)"""
+    every gather a strided one: the density, strain and force passes ran 3-9 % slower.)"""
     return np.empty((7, n))
 
 

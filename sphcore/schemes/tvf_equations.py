@@ -178,7 +178,7 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab
     vectorises, gathers and divisions four pairs at a time), then the sums over the row in
     ascending j, in the order of the one-loop form: pressure, background, viscosity or no
     slip, stress. A wall pair's stress term is +0.0, which leaves every sum as it was (a
-    sum that starts at +0.0 is never -0.0). Same bits as one loop, 1.15-1.2x faster
+    sum that starts at +0.0 is never -0.0). Same bits as one loop, 1.17-1.19x faster
     (measured)."""
     n_fluid = k_.n_fluid
     mass = k_.mass

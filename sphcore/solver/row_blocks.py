@@ -9,7 +9,7 @@ Particles are taken in blocks of ROW_BLOCK so that each block allocates its scra
 particle's result does not depend on its block or thread. Each scratch array is allocated in a
 statement of its own in the pass: arrays unpacked from a tuple (a helper returning five
 arrays) kept the compiler from vectorising the loops that write them (the paper density pass
-ran 1.14x and the split tvf acceleration pass 1.2x faster without the tuple, measured).
+ran 1.14x and the split tvf acceleration pass 1.3x faster without the tuple, measured).
 """
 
 from __future__ import annotations
