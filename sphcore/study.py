@@ -87,8 +87,8 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
 
     Raises ConfigError with one sentence naming the offending key and what to do.
     """
-    import jsonschema  # here: the jobs that import this module only for their case need no
-    # schema validation, and jsonschema takes 0.09 s to import
+    # imported here: jobs that use this module only to read their case skip its 0.09 s
+    import jsonschema
 
     schema = yaml.safe_load(Path(schema_path).read_text())
     bad = _non_finite(config)

@@ -50,11 +50,10 @@ def save_figure(fig: Figure, paths: Iterable[str | Path], dpi: int = 200) -> Non
     """Save a figure to each path (format from the suffix), each atomically. The layout of
     the first save is kept for the others: every format then shows the same layout, and
     the constrained layout (a third of a figure's time) is solved once."""
-    for k, path in enumerate(Path(p) for p in paths):
+    for path in map(Path, paths):
         with atomic_output(path) as tmp:
             fig.savefig(tmp, format=path.suffix.lstrip("."), dpi=dpi)
-        if k == 0:
-            fig.set_layout_engine("none")
+        fig.set_layout_engine("none")  # keep the positions just drawn (a no-op after the first)
 
 
 def _paper_cases(cases: Sequence[CaseFields]) -> dict[Key, CaseFields]:
