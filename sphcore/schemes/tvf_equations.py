@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
-from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks
+from ..solver.row_blocks import ROW_BLOCK, TWO_LOOP_SUMS, block_end, kernel_row, n_blocks
 
 SKIN = 0.15  # Verlet skin in units of h
 
@@ -168,21 +168,39 @@ def stress_pass(n_fluid, rho, u, ut, stress):
             stress[i, c] = a[c]
 
 
+@njit(cache=True, inline="always")
+def acceleration_terms(k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, fk, j
+                       ) -> tuple[float, float, float, float, float, float, float, float]:
+    """Pair (i, j) with F_ij = fk and own = particle i's (x, y, V, rho, p, u_x, u_y, A_xx,
+    A_xy, A_yx, A_yy): pressure (x, y), background (x, y), viscosity or no slip (x, y) and
+    artificial stress (x, y) terms, each as TVF.md writes it. A wall j's stress term is +0.0,
+    which leaves a sum as it was (a sum that starts at +0.0 is never -0.0)."""
+    xi, yi, vi, ri, pi, uxi, uyi, axx, axy, ayx, ayy = own
+    dx = xi - x[j, 0]
+    dy = yi - x[j, 1]
+    wx = fk * dx
+    wy = fk * dy
+    g = pair_volume_factor(vi, vol[j], k_.mass)
+    pt, eta_ij = pressure_and_viscosity_means(ri, rho[j], pi, p[j], k_.nu)
+    gv = g * viscous_factor(eta_ij, dx * wx + dy * wy, dx * dx + dy * dy, eps_h2)
+    fluid = j < k_.n_fluid
+    # no slip against a wall particle's ghost velocity; stress from fluid only
+    hg = 0.5 * g
+    return (g * pt * wx, g * pt * wy, g * wx, g * wy,
+            gv * (uxi - (u[j, 0] if fluid else u_ghost[j, 0])),
+            gv * (uyi - (u[j, 1] if fluid else u_ghost[j, 1])),
+            hg * ((axx + stress[j, 0]) * wx + (axy + stress[j, 1]) * wy) if fluid else 0.0,
+            hg * ((ayx + stress[j, 2]) * wx + (ayy + stress[j, 3]) * wy) if fluid else 0.0)
+
+
 @njit(cache=True, parallel=True)
 def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab):
     """Fluid accelerations [m/s^2]: a = pressure (all j) + viscosity (fluid j) + no slip (wall
     j, with u_ghost) + artificial stress (fluid j); ab = background pressure (all j);
-    grad W = F x_ij.
-
-    Each row in two loops: the pair terms into contiguous scratch (a loop the compiler
-    vectorises, gathers and divisions four pairs at a time), then the sums over the row in
-    ascending j, in the order of the one-loop form: pressure, background, viscosity or no
-    slip, stress. A wall pair's stress term is +0.0, which leaves every sum as it was (a
-    sum that starts at +0.0 is never -0.0). Same bits as one loop, 1.17-1.19x faster
-    (measured)."""
+    grad W = F x_ij. Each sum runs over the row in ascending j, each pair's terms in that
+    order; in one loop or, where gathers vectorise, in two (the pair terms into contiguous
+    scratch, then the sums): the same bits (solver.row_blocks)."""
     n_fluid = k_.n_fluid
-    mass = k_.mass
-    nu = k_.nu
     eps_h2 = k_.viscous_eps * k_.h * k_.h
     cap = nbr.shape[1]
     for b in prange(n_blocks(n_fluid)):
@@ -195,53 +213,40 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab
         sx = np.empty(cap)
         sy = np.empty(cap)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
-            vi = vol[i]
-            ri = rho[i]
-            pi = p[i]
-            uxi = u[i, 0]
-            uyi = u[i, 1]
-            axx = stress[i, 0]
-            axy = stress[i, 1]
-            ayx = stress[i, 2]
-            ayy = stress[i, 3]
-            xi = x[i, 0]
-            yi = x[i, 1]
+            own = (x[i, 0], x[i, 1], vol[i], rho[i], p[i], u[i, 0], u[i, 1], stress[i, 0],
+                   stress[i, 1], stress[i, 2], stress[i, 3])
             m = cnt[i]
-            for k in range(m):
-                j = nbr[i, k]
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1]
-                wx = f[i, k] * dx
-                wy = f[i, k] * dy
-                g = pair_volume_factor(vi, vol[j], mass)
-                pt, eta_ij = pressure_and_viscosity_means(ri, rho[j], pi, p[j], nu)
-                px[k] = g * pt * wx
-                py[k] = g * pt * wy
-                bxs[k] = g * wx
-                bys[k] = g * wy
-                gv = g * viscous_factor(eta_ij, dx * wx + dy * wy, dx * dx + dy * dy, eps_h2)
-                fluid = j < n_fluid
-                # no slip against a wall particle's ghost velocity; stress from fluid only
-                vx[k] = gv * (uxi - (u[j, 0] if fluid else u_ghost[j, 0]))
-                vy[k] = gv * (uyi - (u[j, 1] if fluid else u_ghost[j, 1]))
-                hg = 0.5 * g
-                sx[k] = hg * ((axx + stress[j, 0]) * wx + (axy + stress[j, 1]) * wy) \
-                    if fluid else 0.0
-                sy[k] = hg * ((ayx + stress[j, 2]) * wx + (ayy + stress[j, 3]) * wy) \
-                    if fluid else 0.0
             ax = 0.0
             ay = 0.0
             bx = 0.0
             by = 0.0
-            for k in range(m):
-                ax -= px[k]
-                ay -= py[k]
-                bx -= bxs[k]
-                by -= bys[k]
-                ax += vx[k]
-                ay += vy[k]
-                ax += sx[k]
-                ay += sy[k]
+            if TWO_LOOP_SUMS:
+                for k in range(m):
+                    px[k], py[k], bxs[k], bys[k], vx[k], vy[k], sx[k], sy[k] = \
+                        acceleration_terms(k_, eps_h2, own, x, u, u_ghost, vol, rho, p,
+                                           stress, f[i, k], nbr[i, k])
+                for k in range(m):
+                    ax -= px[k]
+                    ay -= py[k]
+                    bx -= bxs[k]
+                    by -= bys[k]
+                    ax += vx[k]
+                    ay += vy[k]
+                    ax += sx[k]
+                    ay += sy[k]
+            else:
+                for k in range(m):
+                    tpx, tpy, tbx, tby, tvx, tvy, tsx, tsy = acceleration_terms(
+                        k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, f[i, k],
+                        nbr[i, k])
+                    ax -= tpx
+                    ay -= tpy
+                    bx -= tbx
+                    by -= tby
+                    ax += tvx
+                    ay += tvy
+                    ax += tsx
+                    ay += tsy
             a[i, 0] = ax
             a[i, 1] = ay
             ab[i, 0] = k_.pb * bx

@@ -10,15 +10,43 @@ particle's result does not depend on its block or thread. Each scratch array is 
 statement of its own in the pass: arrays unpacked from a tuple (a helper returning five
 arrays) kept the compiler from vectorising the loops that write them (the paper density pass
 ran 1.14x and the split tvf acceleration pass 1.3x faster without the tuple, measured).
+
+The tvf acceleration pass, whose pair terms gather a dozen values per neighbour, takes one of
+two forms with the same bits (tests/test_loop_forms.py): the terms into contiguous scratch and
+then the sums (two loops), or the terms summed as they are made (one loop). Which is faster
+depends on the CPU Numba compiles for: LLVM vectorises the first of the two loops with gather
+instructions only where gathers are fast (AVX-512); elsewhere the scratch is only extra stores
+and loads. Measured at 80^2: on an AVX-512 core the two loops ran 1.17-1.19x faster, on an AMD
+EPYC (Zen 1, AVX2, where LLVM emits no gathers) the one loop ran 1.14x faster. Numba keys its
+cache on the CPU, so each machine compiles the form chosen for it. (The paper strain pass,
+three terms per pair, runs as fast in either form there and keeps the two loops.)
 """
 
 from __future__ import annotations
 
 import math
 
+import llvmlite.binding as llvm
+import numba
 from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
+
+
+def gathers_vectorise() -> bool:
+    """True where LLVM vectorises loops that gather (AVX-512 on the CPU Numba compiles for:
+    NUMBA_CPU_FEATURES when set, else the host's features unless NUMBA_CPU_NAME names
+    another CPU)."""
+    features = numba.config.CPU_FEATURES
+    if features:
+        return "+avx512f" in features.split(",")
+    if numba.config.CPU_NAME not in (None, "host"):
+        return False
+    return bool(llvm.get_host_cpu_features().get("avx512f", False))
+
+
+# a compile-time constant of the passes: Numba freezes a global's value into the code
+TWO_LOOP_SUMS = gathers_vectorise()
 
 
 @njit(cache=True, inline="always")

@@ -1,0 +1,54 @@
+"""The tvf acceleration pass has two loop forms, chosen by the CPU Numba compiles for
+(solver.row_blocks): both must give the same bits, whichever this machine compiles."""
+
+from __future__ import annotations
+
+import types
+
+import numba
+import numpy as np
+import pytest
+from test_tvf import disordered, numba_evaluate
+
+from sphcore.schemes import tvf_equations
+from sphcore.solver import row_blocks
+
+
+def with_form(two_loops: bool):
+    """The acceleration pass compiled afresh (no cache) with TWO_LOOP_SUMS set as given."""
+    f = tvf_equations.acceleration_pass.py_func
+    scope = {**f.__globals__, "TWO_LOOP_SUMS": two_loops}
+    return numba.njit(parallel=True)(types.FunctionType(f.__code__, scope, f.__name__))
+
+
+def test_both_forms_of_the_acceleration_pass_give_the_same_bits() -> None:
+    params, parts, u, ut = disordered(10, seed=11)
+    nf = parts.n_fluid
+    got = numba_evaluate(parts.x[:nf], u, ut, parts.x[nf:], parts.v[nf:], params, 10)
+    e = got["all"]
+    nbr, cnt, _, f = e["pairs"]
+    results = {}
+    for two in (False, True):
+        a = np.full_like(e["x"], np.nan)
+        ab = np.full_like(e["x"], np.nan)
+        with_form(two)(e["k"], e["x"], e["u"], e["ghost"], e["vol"], e["rho"], e["p"],
+                       e["stress"], nbr, cnt, f, a, ab)
+        results[two] = (a[:nf], ab[:nf])
+    for one, two in zip(results[False], results[True], strict=True):
+        assert np.array_equal(one, two)
+    # and the form this machine's compiled pass uses is one of them, bit for bit
+    chosen = results[row_blocks.TWO_LOOP_SUMS]
+    assert np.array_equal(got["a"], chosen[0]) and np.array_equal(got["ab"], chosen[1])
+    assert np.abs(chosen[0]).max() > 0  # a disordered state: the sums are not trivially zero
+
+
+@pytest.mark.parametrize(("name", "features", "expected"), [
+    (None, "+avx2,+fma,+avx512f,+avx512dq", True),
+    (None, "+avx2,+fma,-avx512f", False),
+    ("generic", None, False),
+])
+def test_two_loops_only_where_numba_compiles_for_avx512(monkeypatch, name, features,
+                                                        expected) -> None:
+    monkeypatch.setattr(numba.config, "CPU_NAME", name)
+    monkeypatch.setattr(numba.config, "CPU_FEATURES", features)
+    assert row_blocks.gathers_vectorise() is expected
