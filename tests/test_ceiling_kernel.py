@@ -1,0 +1,29 @@
+"""The ceiling benchmark's minimal WCSPH kernel (benchmarks/ceiling.py) is a real SPH step: a
+lattice at rest stays at rest, a disturbed periodic box keeps its momentum and stays near rho0."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+PATH = Path(__file__).resolve().parent.parent / "benchmarks" / "ceiling.py"
+
+
+def load():
+    spec = importlib.util.spec_from_file_location("ceiling", PATH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_ceiling_kernel_keeps_rest_and_momentum_and_moves_the_fluid() -> None:
+    ceiling = load()
+    run = ceiling.compiled(False)
+    ceiling.check(run)  # rest stays rest, momentum to round-off (asserts inside)
+    x, v, rho, d, mass = ceiling.box_state(16, 0.2)
+    x1, v1, rho1 = run(x.copy(), v.copy(), rho.copy(), 20, 1.0, d, mass, 0.1 * d / ceiling.SOUND)
+    assert np.all((x1 >= 0.0) & (x1 < 1.0))  # periodic wrap
+    assert not np.array_equal(np.sort(x1, 0), np.sort(x, 0))  # the particles moved
+    assert np.abs(rho1 / ceiling.RHO0 - 1.0).max() < 0.05  # weakly compressible: |drho| small
