@@ -1,6 +1,7 @@
 """Solver throughput: particle-steps per second (fluid + wall particles) by scheme, resolution,
-layout and thread count, the speed-up of two threads, how the time per step grows with N and
-the solver's memory per particle.
+layout and thread count, the speed-up of two threads, how the time per step grows with N (as
+measured, and divided by the pairs per particle of the state) and the solver's memory per
+particle.
 
     python benchmarks/throughput.py [--schemes paper tvf] [--steps 300] [--repeats 3]
         [--sizes 20 40 60 80 160]
@@ -25,6 +26,7 @@ import numpy as np
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout
 from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.records import HISTORY_FIELDS
 from sphcore.schemes import get_scheme
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.sources import source_hash
@@ -52,10 +54,22 @@ def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
         simulate(state, params, steps=steps, threads=threads, progress=False)
         best = min(best, time.perf_counter() - t0)
     total = state.n_total
+    stepper = get_scheme(scheme).Stepper(state, params)
+    memory = solver_bytes(stepper)  # at the rows' starting capacity, before an evaluation
     return {"scheme": scheme, "n": n, "distribution": distribution, "threads": threads,
             "particles": total, "seconds_per_step": best / steps,
             "particle_steps_per_second": total * steps / best,
-            "bytes_per_particle": solver_bytes(get_scheme(scheme).Stepper(state, params)) / total}
+            "pairs_per_particle": pairs_per_particle(stepper),
+            "bytes_per_particle": memory / total}
+
+
+def pairs_per_particle(stepper) -> float:
+    """Mean pairs per particle (r < support) of the state, from one evaluation: a spun-up
+    random layout is at another stage of its flow at each resolution (the same steps are a
+    shorter physical time where dt shrinks with h^2), with more pairs where it is still
+    clumped, so the time per pair is the measure of how the code scales."""
+    stepper.advance(False, 1, np.full((1, len(HISTORY_FIELDS)), np.nan))  # the state is measured
+    return float(stepper.pairs.cnt.mean())
 
 
 def solver_bytes(stepper) -> int:
@@ -92,7 +106,7 @@ def main() -> None:
     args = ap.parse_args()
     rows = []
     print(f"{'scheme':>6} {'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} "
-          f"{'Mpart-steps/s':>14} {'B/particle':>10}")
+          f"{'Mpart-steps/s':>14} {'pairs/part':>10} {'B/particle':>10}")
     combos = [(s, t, d) for s in args.schemes for t in args.threads for d in args.distributions]
     for scheme, threads, dist in combos:
         for n in args.sizes:
@@ -101,7 +115,7 @@ def main() -> None:
             print(f"{scheme:>6} {n:4d} {dist:>8} {threads:3d} {r['particles']:6d} "
                   f"{1e6 * r['seconds_per_step']:9.1f} "
                   f"{r['particle_steps_per_second'] / 1e6:14.2f} "
-                  f"{r['bytes_per_particle']:10.0f}", flush=True)
+                  f"{r['pairs_per_particle']:10.1f} {r['bytes_per_particle']:10.0f}", flush=True)
     for scheme, dist, n in sorted({(r["scheme"], r["distribution"], r["n"]) for r in rows}):
         t = {r["threads"]: r["seconds_per_step"] for r in rows
              if (r["scheme"], r["distribution"], r["n"]) == (scheme, dist, n)}
@@ -111,9 +125,12 @@ def main() -> None:
         sel = [r for r in rows if (r["scheme"], r["threads"], r["distribution"])
                == (scheme, threads, dist)]
         if len(sel) >= 2:
-            slope = np.polyfit(np.log([r["particles"] for r in sel]),
-                               np.log([r["seconds_per_step"] for r in sel]), 1)[0]
-            print(f"time per step ~ N^{slope:.2f} ({scheme}, {dist}, {threads} thread(s))")
+            n_log = np.log([r["particles"] for r in sel])
+            slope = np.polyfit(n_log, np.log([r["seconds_per_step"] for r in sel]), 1)[0]
+            per_pair = np.polyfit(n_log, np.log([r["seconds_per_step"] / r["pairs_per_particle"]
+                                                 for r in sel]), 1)[0]
+            print(f"time per step ~ N^{slope:.2f}, per step and pair ~ N^{per_pair:.2f} "
+                  f"({scheme}, {dist}, {threads} thread(s))")
     meta = {"machine": platform.processor() or platform.machine(),
             "cpus": numba.config.NUMBA_NUM_THREADS, "source_hash": source_hash(), "rows": rows}
     args.out.write_text(json.dumps(meta, indent=1))
