@@ -11,7 +11,7 @@ help:
 	@echo "make study   create .venv, install, run the whole study (snakemake -j$(JOBS) all)"
 	@echo "make test    create .venv, install, run the test suite"
 	@echo "make lint    ruff check"
-	@echo "make bench   solver throughput benchmark"
+	@echo "make bench   this machine's WCSPH ceiling, then the solver throughput benchmark"
 	@echo "make validate  tvf against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
 	@echo "make sensitivity  the sensitivity runs (dt, XSPH, c0), then the report with their section"
 
@@ -35,6 +35,7 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff check .
 
 bench: $(STAMP)
+	$(BIN)/python benchmarks/ceiling.py
 	$(BIN)/python benchmarks/throughput.py
 
 sensitivity: $(STAMP)
