@@ -33,15 +33,21 @@ from numba import njit
 ROW_BLOCK = 64  # particles per block of a blocked pass
 
 
+# LLVM's CPU names with AVX-512 (for NUMBA_CPU_NAME set without NUMBA_CPU_FEATURES)
+AVX512_CPUS = ("skylake-avx512", "cascadelake", "cooperlake", "cannonlake", "icelake-client",
+               "icelake-server", "tigerlake", "rocketlake", "sapphirerapids", "emeraldrapids",
+               "graniterapids", "graniterapids-d", "knl", "knm", "znver4", "znver5",
+               "x86-64-v4")
+
+
 def gathers_vectorise() -> bool:
-    """True where LLVM vectorises loops that gather (AVX-512 on the CPU Numba compiles for:
-    NUMBA_CPU_FEATURES when set, else the host's features unless NUMBA_CPU_NAME names
-    another CPU)."""
+    """True where LLVM vectorises loops that gather: the CPU Numba compiles for has AVX-512
+    (NUMBA_CPU_FEATURES when set, else the CPU NUMBA_CPU_NAME names, else the host)."""
     features = numba.config.CPU_FEATURES
     if features:
         return "+avx512f" in features.split(",")
     if numba.config.CPU_NAME not in (None, "host"):
-        return False
+        return numba.config.CPU_NAME in AVX512_CPUS
     return bool(llvm.get_host_cpu_features().get("avx512f", False))
 
 
