@@ -2,9 +2,6 @@
 
 
 rule reference:
-    # first among ready jobs: it needs no Numba, so in a study with an empty Numba cache it
-    # runs while the first simulate job compiles and the next one waits for the cache lock
-    priority: 10
     output:
         REFERENCE_FILES,
     params:
