@@ -25,6 +25,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from sphcore.solver.neighbours import bin_particles
+
 RHO0 = 1.0
 SOUND = 10.0  # [m/s]
 ALPHA = 0.1  # Monaghan viscosity
@@ -84,31 +86,10 @@ def _pass(x, v, rho, start, cell_of, ncell, box, h, mass, drho, acc):
 
 
 def _sort(x, v, rho, ncell, box):
-    """The particles in cell order (counting sort): (x, v, rho, cell start, cell of each)."""
-    n = x.shape[0]
-    inv = ncell / box
-    cell_of = np.empty(n, np.int64)
-    start = np.zeros(ncell * ncell + 1, np.int64)
-    for i in range(n):
-        c = min(int(x[i, 1] * inv), ncell - 1) * ncell + min(int(x[i, 0] * inv), ncell - 1)
-        cell_of[i] = c
-        start[c + 1] += 1
-    for c in range(ncell * ncell):
-        start[c + 1] += start[c]
-    cursor = start[:-1].copy()
-    xs = np.empty_like(x)
-    vs = np.empty_like(v)
-    rs = np.empty_like(rho)
-    cs = np.empty_like(cell_of)
-    for i in range(n):
-        c = cell_of[i]
-        k = cursor[c]
-        cursor[c] += 1
-        xs[k] = x[i]
-        vs[k] = v[i]
-        rs[k] = rho[i]
-        cs[k] = c
-    return xs, vs, rs, start, cs
+    """The particles in cell order (the solver's counting sort, solver.neighbours):
+    (x, v, rho, cell start, cell of each)."""
+    start, order, cell_of = bin_particles(x, 0.0, 0.0, box / ncell, ncell, ncell)
+    return x[order], v[order], rho[order], start, cell_of[order]
 
 
 def _steps(x, v, rho, nsteps, box, h, mass, dt):
