@@ -3,6 +3,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import types
 
 import numba
@@ -54,3 +57,31 @@ def test_two_loops_only_where_numba_compiles_for_avx512(monkeypatch, name, featu
     monkeypatch.setattr(numba.config, "CPU_NAME", name)
     monkeypatch.setattr(numba.config, "CPU_FEATURES", features)
     assert row_blocks.gathers_vectorise() is expected
+
+
+GATHER_PROBE = """
+import re, numba, numpy as np
+from numba import typeof
+from sphcore.schemes import tvf_equations as E
+from sphcore.solver import row_blocks
+assert row_blocks.TWO_LOOP_SUMS
+n = 64
+k = E.TVFConstants(32, 0.01, 1e-4, 1.0, 0.01, 10.0, 100.0, 100.0, 0.01, 1.0, 1e-4, 0.04)
+v2, v1, v4 = np.zeros((n, 2)), np.zeros(n), np.zeros((n, 4))
+args = (k, v2, v2, v2, v1, v1, v1, v4, np.zeros((n, 8), np.uint32), np.zeros(n, np.int64),
+        np.zeros((n, 8)), v2, v2)
+fn = numba.njit(parallel=True)(E.acceleration_pass.py_func)
+fn.compile(tuple(typeof(a) for a in args))
+print(len(re.findall("vgather", "\\n".join(fn.inspect_asm().values()))))
+"""
+
+
+def test_the_two_loop_form_vectorises_with_gathers_for_avx512(tmp_path) -> None:
+    """Compiled (not run) for an AVX-512 CPU, the two-loop pass has its term loop vectorised
+    with gathers: the reason it is chosen there. (A refactor that carried the four sums as
+    one tuple compiled with no gather at all, and this machine cannot time AVX-512 code.)"""
+    env = {**os.environ, "NUMBA_CPU_NAME": "skylake-avx512",
+           "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", GATHER_PROBE], env=env, capture_output=True,
+                         text=True, check=True)
+    assert int(out.stdout.split()[-1]) >= 4
