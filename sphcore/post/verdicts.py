@@ -54,23 +54,30 @@ class Sample:
         # the claims ask for the same few case groups many times: split the tables once
         self._complete_groups = _groups(self.complete.set_index("seed", drop=False))
         self._groups = _groups(table)
+        self._values: dict[tuple, pd.Series] = {}  # the claims ask for the same ones often
+        self.present = set() if table.empty else \
+            {(d, int(n)) for d, n in zip(table["distribution"], table["n"], strict=True)}
 
     def values(self, measure: str, dist: str, n: int, relaxed: bool = False) -> pd.Series:
-        """The measure over seeds (indexed by seed) of the complete runs of one case group."""
-        t = self.complete
-        if t.empty or measure not in t:
-            return pd.Series(dtype=float)
-        sel = self._complete_groups.get((dist, n, relaxed))
-        if sel is None:
-            sel = t.iloc[:0].set_index("seed")
-        return sel[measure].astype(float)
+        """The measure over seeds (indexed by seed) of the complete runs of one case group
+        (one Series per request, kept: callers read it and must not modify it)."""
+        key = (measure, dist, n, relaxed)
+        if key not in self._values:
+            t = self.complete
+            if t.empty or measure not in t:
+                return pd.Series(dtype=float)
+            sel = self._complete_groups.get((dist, n, relaxed))
+            if sel is None:
+                sel = t.iloc[:0].set_index("seed")
+            self._values[key] = sel[measure].astype(float)
+        return self._values[key]
 
     def divergence(self, dist: str, n: int, relaxed: bool = False) -> Interval:
         """The share of diverged runs of a case group, with its Wilson interval."""
         sel = self._groups.get((dist, n, relaxed))
         if sel is None:
-            sel = self.table.iloc[:0]
-        return wilson_interval(int((sel["status"] != "complete").sum()), len(sel))
+            return wilson_interval(0, 0)
+        return wilson_interval(int((sel["status"].to_numpy() != "complete").sum()), len(sel))
 
     def seeds(self) -> int:
         return int(self.table["seed"].nunique()) if not self.table.empty else 0
@@ -155,8 +162,7 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     random ratio above every other layout's."""
     parts = []
     for d in DISTRIBUTIONS:
-        if not len(sample.table[(sample.table["distribution"] == d)
-                                & sample.table["n"].isin([60, 80])]):
+        if (d, 60) not in sample.present and (d, 80) not in sample.present:
             continue
         part = compare(sample, f"{d} 80²/60²", measure, (d, 80, False), (d, 60, False),
                        cfg.claim_worse_ratio)
