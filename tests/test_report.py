@@ -7,6 +7,7 @@ and relaxation files have the real names and shapes."""
 from __future__ import annotations
 
 import base64
+import io
 import json
 import math
 import re
@@ -345,6 +346,21 @@ def test_html_is_self_contained(study: dict) -> None:
     # no scroll boxes: every table fits the text width instead
     assert "overflow-x" not in text and 'class="scroll"' not in text
     assert study["context"]["html_bytes"] == len(text.encode())
+
+
+def test_pdf_prints_the_figures_as_made_and_the_page_carries_palette_copies(study: dict
+                                                                           ) -> None:
+    from PIL import Image
+    from pypdf import PdfReader
+
+    made = np.asarray(Image.open(study["root"] / "results" / "figures" / "paper"
+                                 / "fig2_abs_error.png").convert("RGB"))
+    printed = [np.asarray(im.image.convert("RGB"))
+               for page in PdfReader(study["out"] / "summary.pdf").pages for im in page.images]
+    assert any(p.shape == made.shape and np.array_equal(p, made) for p in printed)
+    shown = [Image.open(io.BytesIO(base64.b64decode(s.split(",", 1)[1])))
+             for s in _parse(study).imgs if s.startswith("data:image/png;base64,")]
+    assert shown and all(im.mode == "P" for im in shown)
 
 
 def test_missing_figure_is_noted(study: dict) -> None:

@@ -178,6 +178,29 @@ def prepare_compact_pngs(paths: Sequence[PathLike | None], workers: int = 1) -> 
         _COMPACT.update(zip(todo, pool.map(_palette_png, todo.values()), strict=True))
 
 
+def screen_pngs(context: Any) -> list[str]:
+    """The ``screen_png`` paths of the figure entries anywhere in a report context."""
+    if isinstance(context, Mapping):
+        own = [context["screen_png"]] if "screen_png" in context else []
+        return own + [p for v in context.values() for p in screen_pngs(v)]
+    if isinstance(context, list | tuple):
+        return [p for v in context for p in screen_pngs(v)]
+    return []
+
+
+def use_compact_pngs(context: Any) -> None:
+    """Point every figure entry with a ``screen_png`` at its palette re-encoding (in place:
+    the web page's images, after the PDF has been made with the originals)."""
+    if isinstance(context, dict):
+        if "screen_png" in context:
+            context["src"] = embed_png(context["screen_png"], compact=True)
+        for v in context.values():
+            use_compact_pngs(v)
+    elif isinstance(context, list | tuple):
+        for v in context:
+            use_compact_pngs(v)
+
+
 def embed_png(path: PathLike, compact: bool = False) -> str:
     """``path`` as a base64 ``data:image/png`` URI; ValueError when it is not a PNG file.
     ``compact``: re-encode with a 256-colour palette when that is smaller (plots have few

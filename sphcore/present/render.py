@@ -7,6 +7,7 @@ import datetime as _dt
 import logging
 import math
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,8 @@ from .formatting import (
     column_formatter,
     fmt,
     prepare_compact_pngs,
+    screen_pngs,
+    use_compact_pngs,
 )
 from .names import CAPTIONS
 from .provenance import provenance_section
@@ -369,20 +372,26 @@ def render_report(
     template (the HTML with the animations, the PDF with the frame strips instead); both are
     written under a temporary name and renamed. Returns the context: its ``notes`` list what
     was missing, ``layout`` the PDF's page facts, ``html_bytes`` the HTML's size.
-    ``workers``: threads that re-encode the embedded figures first."""
-    prepare_compact_pngs(list(figures.values()), workers)
+    ``workers``: threads for the report; all but one re-encode the web page's figures
+    while the main thread lays out the PDF (at least one does)."""
     context = gather(metrics, claims, figures, reference_summary, **inputs)
-    # the web page carries the animations, the PDF the frame strips: neither the other's bytes
-    text = render_html(context, template, medium="screen")
-    write_atomically(Path(out_html), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     for note in context["notes"]:
         log.info("report note: %s", note)
-    if out_pdf is not None:
-        doc = write_pdf(render_html(context, template, medium="print"), out_pdf,
-                        base_url=Path(out_html).parent)
-        facts = page_facts(doc)
-        context["layout"] = facts
-        for problem in layout_problems(facts):
-            log.warning("report layout: %s", problem)
+    # the web page carries the animations and palette re-encodings of the figures, the PDF
+    # the frame strips and the figures in full colour: neither the other's bytes
+    with ThreadPoolExecutor(1) as side:
+        compacting = side.submit(prepare_compact_pngs, screen_pngs(context),
+                                 max(1, workers - 1))
+        if out_pdf is not None:
+            doc = write_pdf(render_html(context, template, medium="print"), out_pdf,
+                            base_url=Path(out_html).parent)
+            facts = page_facts(doc)
+            context["layout"] = facts
+            for problem in layout_problems(facts):
+                log.warning("report layout: %s", problem)
+        compacting.result()
+    use_compact_pngs(context)
+    text = render_html(context, template, medium="screen")
+    write_atomically(Path(out_html), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     context["html_bytes"] = len(text.encode("utf-8"))
     return context

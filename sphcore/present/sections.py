@@ -99,14 +99,19 @@ def reference_section(summary_path: PathLike | None, digits: int, notes: list[st
     }
 
 
-def _png_entry(path: PathLike | None, name: str, notes: list[str], what: str
-               ) -> dict[str, Any]:
+def _png_entry(path: PathLike | None, name: str, notes: list[str], what: str,
+               screen: bool = True) -> dict[str, Any]:
+    """A figure's template entry: ``src`` the PNG file as it is (the PDF prints it in full
+    colour); ``screen_png`` its path where the web page shows it, so that the page can carry
+    the palette re-encoding instead (formatting.use_compact_pngs)."""
     entry: dict[str, Any] = {"src": None, "missing": "", "print_width": 100.0}
     if path is None or not Path(path).exists():
         entry["missing"] = f"{name}.png was not produced"
     else:
         try:
-            entry["src"] = embed_png(path, compact=True)
+            entry["src"] = embed_png(path)
+            if screen:
+                entry["screen_png"] = str(path)
             entry["print_width"] = print_width(png_size(path))
         except (OSError, ValueError) as exc:
             entry["missing"] = str(exc)
@@ -168,7 +173,9 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
                              "src": "data:image/gif;base64,"
                                     + base64.b64encode(Path(path).read_bytes()).decode()})
         entry = {"scheme": s, "title": SCHEME_TITLES.get(s, s), "gifs": gifs,
-                 "strip": _png_entry(strip, f"{s}/{STRIP_NAME}", notes, f"{s}/{STRIP_NAME}")
+                 # the strips stand in for the animations in the PDF only
+                 "strip": _png_entry(strip, f"{s}/{STRIP_NAME}", notes, f"{s}/{STRIP_NAME}",
+                                     screen=False)
                  if strip is not None or animations is not None else None}
         if entry["strip"] and entry["strip"]["src"]:
             entry["strip"]["print_width"] = print_width(png_size(strip),
