@@ -15,4 +15,4 @@ with step_logging(sm.log[0], f"pack {sm.wildcards.scheme}/{sm.wildcards.packed_c
     cfg = sm.params.packing
     pack_case(case_from_params(sm.params.case), params_from_dict(json.loads(sm.params.scheme)),
               sm.input[0], sm.output[0], tolerance=cfg["tolerance"],
-              max_iterations=cfg["max_iterations"])
+              max_iterations=cfg["max_iterations"], threads=sm.threads)
