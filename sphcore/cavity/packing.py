@@ -159,8 +159,12 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
     tree = cKDTree(x)
     pairs = tree.query_ball_point(fluid_x, support * h)
     w_of = cubic_w if kid == 0 else quintic_w
-    density = np.array([spacing * spacing * w_of(np.hypot(*(x[js] - xi).T), h).sum()
-                        for xi, js in zip(fluid_x, pairs, strict=True)])
+    # all pairs at once (a loop over particles took half the layout-quality step)
+    counts = np.fromiter((len(js) for js in pairs), dtype=np.intp, count=n_fluid)
+    owner = np.repeat(np.arange(n_fluid), counts)
+    js = np.concatenate([np.asarray(j, dtype=np.intp) for j in pairs])
+    r = np.hypot(*(x[js] - fluid_x[owner]).T)
+    density = spacing * spacing * np.bincount(owner, weights=w_of(r, h), minlength=n_fluid)
     wall_gap = np.minimum.reduce([fluid_x[:, 0], fluid_x[:, 1], length - fluid_x[:, 0],
                                   length - fluid_x[:, 1]])
     interior = wall_gap > support * h
