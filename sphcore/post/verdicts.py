@@ -253,29 +253,40 @@ def decide(sample: Sample, cfg: PostConfig, cid: int) -> ClaimResult:
     return ClaimResult(by[PRIMARY_ERROR], by, parts, PRIMARY_ERROR)
 
 
-def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
-    """One row per run: the measures averaged over the given instants (1 = first stored);
-    packed starts are not part of the paper's claims and are left out.
+IDS = ["scheme", "case_id", "distribution", "n", "seed", "relaxed"]
 
-    A diverged run is an outcome at every instant from its last stored state on (that state
-    is the one just before the blow-up) and a complete run before it; a run that diverged
-    before the selected instants has no values there but still counts, as diverged."""
+
+def runs_for_claims(series: pd.DataFrame) -> pd.DataFrame:
+    """The metrics over time as ``select`` reads them: packed starts left out (they are not
+    part of the paper's claims), and a diverged run's status "complete" at every instant but
+    its last stored one (that state is the one just before the blow-up), with ``last`` the
+    run's last instant. Made once for all the selections of one evaluation."""
     if "start" in series:
         series = series[series["start"] != "packed"]
-    ids = ["scheme", "case_id", "distribution", "n", "seed", "relaxed"]
-    last = series.groupby(ids, sort=False)["instant"].transform("max")
-    series = series.assign(status=series["status"].where(
-        (series["status"] == "complete") | (series["instant"] == last), "complete"))
+    last = series.groupby(IDS, sort=False)["instant"].transform("max")
+    return series.assign(status=series["status"].where(
+        (series["status"] == "complete") | (series["instant"] == last), "complete"), last=last)
+
+
+def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
+    """One row per run: the measures averaged over the given instants (1 = first stored) of
+    the metrics over time, or of ``runs_for_claims`` of them.
+
+    A diverged run is an outcome at every instant from its last stored state on and a complete
+    run before it; a run that diverged before the selected instants has no values there but
+    still counts, as diverged."""
+    if "last" not in series:
+        series = runs_for_claims(series)
     sub = series[series["instant"].isin(list(instants))]
-    num = [c for c in sub.columns if c not in ids and c not in ("status", "instant")
+    num = [c for c in sub.columns if c not in IDS and c not in ("status", "instant", "last")
            and pd.api.types.is_numeric_dtype(sub[c])]
-    table = sub.groupby(ids, sort=False)[num].mean().reset_index()
-    status = sub.sort_values("instant").groupby(ids, sort=False)["status"].last().reset_index()
-    table = table.merge(status, on=ids)
-    ends = series.loc[series["instant"] == last].drop_duplicates(ids)
+    table = sub.groupby(IDS, sort=False)[num].mean().reset_index()
+    status = sub.sort_values("instant").groupby(IDS, sort=False)["status"].last().reset_index()
+    table = table.merge(status, on=IDS)
+    ends = series.loc[series["instant"] == series["last"]].drop_duplicates(IDS)
     gone = ends[(ends["status"] != "complete") & (ends["instant"] < min(instants, default=0))]
     if len(gone):
-        table = pd.concat([table, gone[ids + ["status"]]], ignore_index=True)
+        table = pd.concat([table, gone[IDS + ["status"]]], ignore_index=True)
     return Sample(table)
 
 
@@ -307,11 +318,12 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
     series = series.assign(relaxed=series["relaxed"].astype(bool), n=series["n"].astype(int))
     all_instants = sorted(int(k) for k in series["instant"].unique())
     judged = instants_after(series, cfg.spin_up_s)
+    runs = runs_for_claims(series)
     final = Sample(pd.DataFrame()) if not all_instants else \
-        select(series, all_instants[-cfg.claim_average_last:])
+        select(runs, all_instants[-cfg.claim_average_last:])
     rows, part_rows, time_rows = [], [], []
     one_seed = final.seeds() <= 1
-    at = {k: select(series, [k]) for k in judged}  # one selection per instant, for every claim
+    at = {k: select(runs, [k]) for k in judged}  # one selection per instant, for every claim
     for cid, text in CLAIMS.items():
         res = decide(final, cfg, cid)
         over_time = []
