@@ -40,8 +40,10 @@ SKIN = 0.3  # Verlet skin for packing, in units of h
 def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, out):
     """sum_j V_j grad_i W_ij [1/m] for the fluid particles over the candidate rows (fluid and
     walls); ``kernel`` 0 = cubic spline (support 2h), 1 = quintic spline (3h). Blocked rows
-    (solver.row_blocks): the gather, the vectorised kernel, then the sums in ascending j (3x
-    faster than the pair loop with the kernel inside it at 60^2, the same bits)."""
+    (solver.row_blocks): the gather, the vectorised kernel, then the sums in ascending j; the
+    pair loop with the kernel inside it gave the same bits, 1.13x (cubic) and 1.66x (quintic)
+    slower per descent iteration at 60^2. The scratch arrays are allocated one per statement,
+    as in the schemes' passes (row_blocks says why)."""
     inv_h = 1.0 / h
     radius = (2.0 if kernel == 0 else 3.0) * h
     sigma = cubic_sigma(h) if kernel == 0 else quintic_sigma(h)
