@@ -89,6 +89,24 @@ def test_default_study_plan(tmp_path: Path) -> None:
     assert "report" not in sens and "animate" not in sens
 
 
+def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
+    """Priorities of a dry run: each run at its resolution n, the relaxation and packing that
+    precede a run (and the layouts they start from) half a step above, everything else 0."""
+    res = snakemake(make_workdir(tmp_path), "-n", "all")
+    jobs = re.findall(r"rule (\w+):\n(?:    .*\n)*?    jobid: \d+\n(?:    .*\n)*?"
+                      r"    wildcards: (.*)\n(?:    .*\n)*?    priority: ([\d.]+)",
+                      res.stdout + res.stderr)
+    got = {(rule, wc): float(p) for rule, wc, p in jobs}
+    runs = {wc: p for (rule, wc), p in got.items() if rule == "simulate"}
+    assert len(runs) == 28
+    for wc, p in runs.items():
+        assert p == int(re.search(r"case=\w+?_(\d+)", wc).group(1))
+    assert got[("relax", "scheme=tvf, relaxed_case=random_60_relaxed")] == 60.5
+    assert got[("pack", "scheme=paper, packed_case=random_60_packed")] == 60.5
+    assert got[("initial", "scheme=paper, base=regular_80")] == 80.5
+    assert not any(rule in ("fields", "animate", "report") for rule, _ in got)
+
+
 def test_existing_sensitivity_results_become_inputs_of_the_report(tmp_path: Path) -> None:
     """Once the sensitivity table exists the report depends on it: `all` then plans the
     sensitivity chain too (here: a table with nothing behind it, so all of it), and keeps the

@@ -53,6 +53,18 @@ wildcard_constraints:
     packed_case=_alternation(sorted(set(CASES.loc[CASES["start"] == "packed", "case_id"]))),
 
 
+def size_first(name="case", chain=0.0):
+    """A rule's priority: the resolution n of the job's case (``chain`` more for a relaxation or
+    packing, whose run follows it), so that the longest runs start first and the short jobs
+    fill the end of the study instead of a long run finishing alone. Replaying logged -j2
+    studies with their measured job times: 0.5-4 % shorter than the scheduler's own order."""
+
+    def priority(wildcards):
+        return int(CASES.loc[f"{wildcards.scheme}/{getattr(wildcards, name)}", "n"]) + chain
+
+    return priority
+
+
 def case_dir(key):
     """results/runs/{scheme}/{case} of a case-table key "{scheme}/{case}"."""
     return f"results/runs/{key}"

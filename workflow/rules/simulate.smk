@@ -5,6 +5,7 @@
 rule initial:
     output:
         "results/runs/{scheme}/{base}/initial.h5",
+    priority: size_first("base", chain=0.5)
     params:
         case=lambda w: get_case_params(w, "base"),
         layout=get_layout_json,
@@ -22,6 +23,7 @@ rule relax:
         get_parent_initial,
     output:
         "results/runs/{scheme}/{relaxed_case}/relax.h5",
+    priority: size_first("relaxed_case", chain=0.5)
     params:
         case=lambda w: get_case_params(w, "relaxed_case"),
         scheme=get_scheme_json,
@@ -46,6 +48,7 @@ rule pack:
         get_parent_initial,
     output:
         "results/runs/{scheme}/{packed_case}/packed.h5",
+    priority: size_first("packed_case", chain=0.5)
     params:
         case=lambda w: get_case_params(w, "packed_case"),
         scheme=get_scheme_json,
@@ -69,6 +72,7 @@ rule simulate:
         run="results/runs/{scheme}/{case}/run.h5",
         xdmf="results/runs/{scheme}/{case}/run.xdmf",  # ParaView: the fluid, every snapshot
         walls="results/runs/{scheme}/{case}/run.walls.xdmf",  # ParaView: the walls
+    priority: size_first()
     params:
         case=get_case_params,
         scheme=get_scheme_json,
