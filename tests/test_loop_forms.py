@@ -50,6 +50,7 @@ def test_both_forms_of_the_acceleration_pass_give_the_same_bits() -> None:
     (None, "+avx2,+fma,-avx512f", False),
     ("generic", None, False),
     ("znver1", None, False),
+    ("znver2", None, False),
     ("skylake-avx512", None, True),
 ])
 def test_two_loops_only_where_numba_compiles_for_avx512(monkeypatch, name, features,
