@@ -10,16 +10,8 @@ import pytest
 
 from sphcore.post.config import PostConfig
 from sphcore.post.statistics import mean_interval, ratio_interval, wilson_interval
-from sphcore.post.verdicts import (
-    Sample,
-    answer,
-    combine,
-    common_mask,
-    decide,
-    evaluate,
-    lid_corner_mask,
-    masked_rms,
-)
+from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms
+from sphcore.post.verdicts import Sample, answer, combine, decide, evaluate
 
 
 def test_bootstrap_interval_of_a_mean_covers_the_true_mean_about_95_percent() -> None:

@@ -24,6 +24,7 @@ _PUBLIC = {
     "verdicts": ("CLAIMS", "ERROR_MEASURES", "NOISE", "PRIMARY_ERROR", "evaluate",
                  "evaluate_per_scheme"),
     "statistics": ("Interval", "mean_interval", "ratio_interval", "wilson_interval"),
+    "study_measures": ("common_mask", "lid_corner_mask", "masked_rms", "steadiness"),
     "study_tables": ("build_tables", "seed_summary"),
     "tables": ("columns_csv_text", "profile_columns", "profile_frame", "read_profiles",
                "rows_to_columns", "write_columns_csv", "write_csv", "write_json"),

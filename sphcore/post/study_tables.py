@@ -14,7 +14,8 @@ from .config import PostConfig
 from .fields import read_series
 from .metrics import read_metrics, sort_cases
 from .statistics import mean_interval, wilson_interval
-from .verdicts import common_mask, evaluate_per_scheme, lid_corner_mask, masked_rms, steadiness
+from .study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
+from .verdicts import evaluate_per_scheme
 
 COMMON = "common_rms_error_over_U"
 COMMON_NO_CORNERS = "common_rms_error_no_lid_corners_over_U"
