@@ -49,7 +49,7 @@ numerics:
     kernel: quintic_spline # support 3h
 
 resources:
-  threads_per_run: 1       # Numba threads per SPH run (-j2 then runs two cases at once)
+  threads_per_run: 1       # Numba threads per SPH run, relaxation and packing (-j2: two at once)
   mem_mb_per_run: 1000     # memory requested per SPH job [MB] (cluster profiles)
   runtime_min_per_run: 30  # wall time requested per SPH job [min] (cluster profiles)
 

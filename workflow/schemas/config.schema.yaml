@@ -120,7 +120,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      threads_per_run: {description: Numba threads per SPH run, type: integer, minimum: 1, default: 1}
+      threads_per_run: {description: "Numba threads per SPH run, relaxation and packing", type: integer, minimum: 1, default: 1}
       mem_mb_per_run: {description: "memory per SPH job [MB]", type: integer, minimum: 100, default: 1000}
       runtime_min_per_run: {description: "wall time per SPH job [min]", type: integer, minimum: 1, default: 30}
   relaxation:
