@@ -188,3 +188,51 @@ def test_rows_are_rebuilt_exactly_when_the_two_largest_displacements_reach_the_s
         want_c = off_boundary(want, parts.x, 3.0 * h)
         assert got_c == want_c
     assert 3 <= rebuilds < 40, f"{rebuilds} rebuilds: the test must see both outcomes"
+
+
+@pytest.mark.parametrize("scheme_name", ["paper", "tvf"])
+def test_nearest_fluid_neighbour_is_the_brute_force_minimum(scheme_name: str) -> None:
+    """Each density pass keeps every fluid particle's nearest fluid neighbour within the
+    support (walls and particles beyond the support do not count; tvf, whose pairs need
+    0 < r, skips a coincident twin that paper counts at r = 0), inf where there is none. Here:
+    a random set of fluid and wall particles; one fluid particle far from all others, one whose
+    only neighbour is a wall particle, two fluid particles just beyond the support of each
+    other (Verlet candidates, not pairs) and a pair of coincident fluid particles. The minimum
+    must be the brute-force one, bit for bit (the same separations, squares and square root)."""
+    from sphcore.schemes import paper_equations as pe
+    from sphcore.schemes import tvf_equations as te
+    from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows
+
+    rng = np.random.default_rng(5)
+    h = 0.1
+    n_fluid, n_wall = 300, 80
+    x = np.vstack([rng.uniform(0.0, 1.0, (n_fluid, 2)), rng.uniform(-0.3, 1.3, (n_wall, 2))])
+    support = (2.0 if scheme_name == "paper" else 3.0) * h
+    skin = (pe.SKIN if scheme_name == "paper" else te.SKIN) * h
+    x[7] = (5.0, 5.0)  # no particle within 3h
+    x[8], x[-1] = (3.0, 3.0), (3.0 + 0.5 * h, 3.0)  # a wall particle its only neighbour
+    x[9], x[10] = (4.0, 4.0), (4.0 + support + 0.5 * skin, 4.0)  # candidates, not pairs
+    x[11] = x[12]  # a coincident fluid pair
+    nt = x.shape[0]
+    rows = refresh_verlet_rows(x, n_fluid, support, skin, new_verlet_rows(nt, 8))
+    nbr, cnt, w, f = new_pair_rows(nt, rows.cand.shape[1])
+    dmin = np.full(nt, -1.0)
+    if scheme_name == "paper":
+        mass = np.full(nt, 1e-3)
+        pe.summation_density(x, rows.cand, rows.ncand, h, n_fluid, mass, mass / 1000.0, 10.0,
+                             np.zeros(nt), np.zeros(nt), np.zeros(nt), dmin, nbr, cnt, w, f)
+    else:
+        te.density_pass(x, rows.cand, rows.ncand, h, n_fluid, 1e-3, 10.0, 1000.0, np.zeros(nt),
+                        np.zeros(nt), np.zeros(nt), dmin, nbr, cnt, w, f)
+    fx = x[:n_fluid]
+    dx = fx[:, None, 0] - fx[None, :, 0]
+    dy = fx[:, None, 1] - fx[None, :, 1]
+    r = np.sqrt(dx * dx + dy * dy)
+    counts = r < support
+    np.fill_diagonal(counts, False)
+    if scheme_name == "tvf":
+        counts &= r > 0.0
+    want = np.where(counts, r, np.inf).min(axis=1)
+    assert np.isinf(want[7:11]).all() and (want[11] == 0.0) == (scheme_name == "paper")
+    assert rows.ncand[8] == 1 and rows.ncand[9] == rows.ncand[10] == 1
+    np.testing.assert_array_equal(dmin[:n_fluid], want)

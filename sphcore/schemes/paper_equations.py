@@ -22,7 +22,14 @@ from numba import njit, prange
 
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
-from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks
+from ..solver.row_blocks import (
+    ROW_BLOCK,
+    block_end,
+    counted_distance,
+    kernel_row,
+    n_blocks,
+    nearest_or_inf,
+)
 
 SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin (solver.neighbours)
 
@@ -125,8 +132,9 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
                 num += mass[j] * wij
                 den += vol_old[j] * wij
                 # branch-free (& rather than the short-circuit `and`): always write, advance
-                # only for a real pair
-                near = min(near, r if (j < n_fluid) & (r < radius) else math.inf)
+                # only for a real pair; the minimum takes a penalty rather than a ternary
+                # (solver.row_blocks)
+                near = min(near, counted_distance(r, (j < n_fluid) & (r < radius)))
                 nbr[i, k] = j
                 w[i, k] = wij
                 f[i, k] = fs[c]
@@ -135,7 +143,7 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
             rho_new[i] = num / den
             p[i] = equation_of_state(sound, rho_new[i])
             vol_new[i] = mass[i] / rho_new[i]
-            dmin[i] = near
+            dmin[i] = nearest_or_inf(near, radius)
 
 
 @njit(cache=True, parallel=True)

@@ -18,7 +18,15 @@ from numba import njit, prange
 
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
-from ..solver.row_blocks import ROW_BLOCK, TWO_LOOP_SUMS, block_end, kernel_row, n_blocks
+from ..solver.row_blocks import (
+    ROW_BLOCK,
+    TWO_LOOP_SUMS,
+    block_end,
+    counted_distance,
+    kernel_row,
+    n_blocks,
+    nearest_or_inf,
+)
 
 SKIN = 0.15  # Verlet skin in units of h
 
@@ -118,9 +126,10 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                 wij = ws[c]
                 total += wij
                 # branch-free (& rather than the short-circuit `and`, 10 % of the pass):
-                # always write, advance only for a real pair
+                # always write, advance only for a real pair; the minimum takes a penalty
+                # rather than a ternary (solver.row_blocks)
                 keep = (0.0 < r) & (r < radius)
-                near = min(near, r if (j < n_fluid) & keep else math.inf)
+                near = min(near, counted_distance(r, (j < n_fluid) & keep))
                 nbr[i, k] = j
                 dst[i, k] = vals[c]
                 k += keep
@@ -129,7 +138,7 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
             if fluid:
                 rho[i] = mass / vol[i]
                 p[i] = equation_of_state(c0, rho0, rho[i])
-            dmin[i] = near
+            dmin[i] = nearest_or_inf(near, radius)
 
 
 @njit(cache=True, parallel=True)

@@ -20,6 +20,12 @@ and loads. Measured at 80^2: on an AVX-512 core the two loops ran 1.17-1.19x fas
 EPYC (Zen 1, AVX2, where LLVM emits no gathers) the one loop ran 1.14x faster. Numba keys its
 cache on the CPU, so each machine compiles the form chosen for it. (The paper strain pass,
 three terms per pair, runs as fast in either form there and keeps the two loops.)
+
+The density passes also keep each fluid particle's nearest fluid neighbour. Written as
+``min(near, r if counts else inf)``, that minimum compiled to two branches per candidate, and
+wherever a row's pairs and non-pairs alternate they mispredicted: a quarter of the tvf density
+pass. ``counted_distance`` adds a penalty instead, so the minimum takes no branch, and gives the
+same minimum bit for bit (r + 0.0 = r for every distance that counts).
 """
 
 from __future__ import annotations
@@ -31,6 +37,10 @@ import numba
 from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
+
+# Added to a distance that must not count toward a row's nearest neighbour [m]: larger than
+# any distance that counts, and finite, so that 0 * UNCOUNTED is 0.0.
+UNCOUNTED = 1e300
 
 
 # LLVM's CPU names with AVX-512 (for NUMBA_CPU_NAME set without NUMBA_CPU_FEATURES)
@@ -88,3 +98,17 @@ def kernel_row(x, cand, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) 
         r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
         rs[c] = r
         ws[c], fs[c] = pair(r, radius, inv_h, sigma)
+
+
+@njit(cache=True, inline="always")
+def counted_distance(r: float, counts: bool) -> float:
+    """r when it counts toward a nearest-neighbour minimum, r + 1e300 (or nan, which a minimum
+    ignores) when it does not: a minimum over these takes no branch [m]."""
+    return r + (1 - counts) * UNCOUNTED
+
+
+@njit(cache=True, inline="always")
+def nearest_or_inf(near: float, radius: float) -> float:
+    """A row's minimum of counted distances, inf when none counted (every distance that
+    counts is below ``radius`` [m])."""
+    return near if near < radius else math.inf
