@@ -60,6 +60,16 @@ def _strict_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict:
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _strict_mapping)
 
 
+# libyaml's safe loader where PyYAML was built with it: the config schema, which the command
+# line reads for its help texts and validation reads for its rules, parses in 5 ms, not 46.
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def load_schema(path: str | Path) -> Any:
+    """Read the config schema (a YAML file of plain mappings, lists and scalars)."""
+    return yaml.load(Path(path).read_text(), Loader=_SAFE_LOADER)  # noqa: S506 (safe)
+
+
 def load_yaml_strict(path: str | Path) -> Any:
     """Read a YAML file, rejecting duplicate keys with an error naming the key, file and lines."""
     with open(path) as f:
@@ -90,7 +100,7 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
     # imported here: jobs that use this module only to read their case skip its 0.09 s
     import jsonschema
 
-    schema = yaml.safe_load(Path(schema_path).read_text())
+    schema = load_schema(schema_path)
     bad = _non_finite(config)
     if bad is not None:
         raise ConfigError(f"config key {_key_path(bad)}: must be a finite number. {_WHERE}.")
@@ -233,7 +243,7 @@ def parameter_descriptions(schema_path: str | Path = SCHEMA_PATH) -> dict[str, d
     out: dict[str, dict[str, str]] = {"physics": {}, **{s: {} for s in SCHEMES}}
     if not path.is_file():
         return out
-    props = yaml.safe_load(path.read_text())["properties"]
+    props = load_schema(path)["properties"]
     blocks = {"physics": props["physics"]["properties"],
               **{s: props["numerics"]["properties"][s]["properties"] for s in SCHEMES}}
     for block, keys in blocks.items():

@@ -75,10 +75,10 @@ def report_options(config: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _schema() -> dict[str, Any] | None:
-    import yaml
+    from ..study import load_schema
 
     try:
-        return yaml.safe_load(SCHEMA.read_text())
+        return load_schema(SCHEMA)
     except (OSError, ValueError):
         return None
 
