@@ -19,14 +19,9 @@ from __future__ import annotations
 import atexit
 import gc
 
-_registered = False
-
 
 def skip_final_collections() -> None:
-    """Freeze every object when this process exits, before the shutdown's cycle collections
-    (idempotent; the handler runs with the other exit handlers, in reverse order of
-    registration)."""
-    global _registered
-    if not _registered:
-        atexit.register(gc.freeze)
-        _registered = True
+    """Freeze every object when this process exits, before the shutdown's cycle collections.
+    Calling it again registers nothing more (the handler is replaced, not added)."""
+    atexit.unregister(gc.freeze)
+    atexit.register(gc.freeze)
