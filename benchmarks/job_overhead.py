@@ -12,10 +12,11 @@ Measures (best of ``repeats``, seconds of wall time):
   script (run_case, then the ParaView sidecar) without Snakemake's preamble, i.e. what a
   simulate job costs beyond its time stepping; and the same process in phases (best of
   ``repeats`` each, so they need not add up to the total): importing NumPy and h5py,
-  importing Numba, sphcore's modules, Numba's type registries at the first dispatch (which
-  import SciPy's BLAS to check that it is there), the rest (the cache load, the layout, one
-  step, writing) and the exit; then the same body ended with the shutdown's garbage
-  collections, which the job scripts skip (sphcore.process_exit);
+  importing Numba, sphcore's modules, Numba's type registries at the first dispatch, the
+  rest (the cache load, the layout, one step, writing) and the exit; then the same body
+  ended with the shutdown's garbage collections (sphcore.process_exit), and with Numba's
+  registries importing SciPy's BLAS to check that it is there (sphcore.blas_probe), both of
+  which the job scripts skip;
 - ``fields``, an 80^2 case of a finished study (``--study``): the whole fields step (imports,
   reading the run and the reference, interpolation of every stored state, writing), ended
   as its job ends.
@@ -33,8 +34,10 @@ import time
 from pathlib import Path
 
 FIELDS = """
+from sphcore.blas_probe import skip_numba_blas_probe
 from sphcore.process_exit import skip_final_collections
 skip_final_collections()
+skip_numba_blas_probe()
 import sys, tempfile
 from pathlib import Path
 from sphcore.io import read_run_or_quarantine
@@ -57,9 +60,13 @@ t1 = time.perf_counter()
 import numba
 t2 = time.perf_counter()
 import sys
+from sphcore.blas_probe import skip_numba_blas_probe
 from sphcore.process_exit import skip_final_collections
-if sys.argv[3] == "freeze":  # as the job scripts do (workflow/scripts/_repo_path.py)
+# as the job scripts do (workflow/scripts/_repo_path.py), unless told otherwise
+if "collect" not in sys.argv[3]:
     skip_final_collections()
+if "probe" not in sys.argv[3]:
+    skip_numba_blas_probe()
 from sphcore.cavity.case import run_case
 from sphcore.params import params_from_dict
 from sphcore.study import CaseSpec
@@ -76,15 +83,16 @@ write_xdmf(sys.argv[2], sys.argv[2] + ".xdmf")
 t5 = time.perf_counter()
 print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, time.time())
 """
-PHASES = ("import numpy, h5py", "import numba", "sphcore modules", "Numba registries (+SciPy)",
+PHASES = ("import numpy, h5py", "import numba", "sphcore modules", "Numba registries",
           "cache load, layout, step, write", "exit")
 
 
-def job_body(py: str, scheme: str, out: str, repeats: int, freeze: bool = True
+def job_body(py: str, scheme: str, out: str, repeats: int, unlike_a_job: str = "-"
              ) -> dict[str, float]:
     """Best wall time [s] of the simulate job's body in a fresh process, and of each phase;
-    ``freeze``: end it as a job script does, without the shutdown's collections."""
-    cmd = [py, "-c", JOB_BODY, scheme, out, "freeze" if freeze else "collect"]
+    ``unlike_a_job``: "collect" ends it with the shutdown's collections, "probe" loads Numba's
+    registries with SciPy's BLAS probe, both of which a job script skips."""
+    cmd = [py, "-c", JOB_BODY, scheme, out, unlike_a_job]
     subprocess.run(cmd, check=True, capture_output=True)  # may compile (a new source hash)
     best = {"total": float("inf"), **{p: float("inf") for p in PHASES}}
     for _ in range(repeats):
@@ -130,9 +138,12 @@ def main() -> None:
             body = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats)
             rows[f"simulate job body, {scheme} 80^2"] = body.pop("total")
             rows.update({f"  {scheme} phase: {name}": value for name, value in body.items()})
-            collect = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats, False)
+            collect = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats, "collect")
             rows[f"  the same with the shutdown's collections, {scheme}"] = collect["total"]
             rows[f"  {scheme} phase: exit with them"] = collect["exit"]
+            probe = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats, "probe")
+            rows[f"  the same with SciPy's BLAS probe, {scheme}"] = probe["total"]
+            rows[f"  {scheme} phase: Numba registries with it"] = probe["Numba registries"]
     run = args.study / "runs" / "paper" / "regular_80" / "run.h5"
     reference = args.study / "reference" / "stokes.h5"
     if run.is_file() and reference.is_file():

@@ -227,9 +227,11 @@ def _export(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sphcore`` console script."""
+    from .blas_probe import skip_numba_blas_probe
     from .process_exit import skip_final_collections
 
     skip_final_collections()
+    skip_numba_blas_probe()
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     return {"run": _run, "info": _info, "export": _export}[args.command](args)
