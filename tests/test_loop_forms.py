@@ -35,7 +35,7 @@ def test_both_forms_of_the_acceleration_pass_give_the_same_bits() -> None:
         a = np.full_like(e["x"], np.nan)
         ab = np.full_like(e["x"], np.nan)
         with_form(two)(e["k"], e["x"], e["u"], e["ghost"], e["vol"], e["rho"], e["p"],
-                       e["stress"], nbr, cnt, f, a, ab)
+                       e["stress"], nbr, cnt, e["start"], e["width"], f, a, ab)
         results[two] = (a[:nf], ab[:nf])
     for one, two in zip(results[False], results[True], strict=True):
         assert np.array_equal(one, two)
@@ -69,8 +69,8 @@ assert row_blocks.TWO_LOOP_SUMS
 n = 64
 k = E.TVFConstants(32, 0.01, 1e-4, 1.0, 0.01, 10.0, 100.0, 100.0, 0.01, 1.0, 1e-4, 0.04)
 v2, v1, v4 = np.zeros((n, 2)), np.zeros(n), np.zeros((n, 4))
-args = (k, v2, v2, v2, v1, v1, v1, v4, np.zeros((n, 8), np.uint32), np.zeros(n, np.int64),
-        np.zeros((n, 8)), v2, v2)
+args = (k, v2, v2, v2, v1, v1, v1, v4, np.zeros(n * 8, np.uint32), np.zeros(n, np.int64),
+        np.arange(n + 1) * 8, 8, np.zeros(n * 8), v2, v2)
 fn = numba.njit(parallel=True)(E.acceleration_pass.py_func)
 fn.compile(tuple(typeof(a) for a in args))
 print(len(re.findall("vgather", "\\n".join(fn.inspect_asm().values()))))

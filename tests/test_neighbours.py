@@ -103,10 +103,10 @@ def _advance(stepper, first: bool, nsteps: int) -> None:
 
 
 def _used_pairs(stepper) -> set[tuple[int, int]]:
-    nbr, cnt = stepper.pairs.nbr, stepper.pairs.cnt
+    nbr, cnt, start = stepper.pairs.nbr, stepper.pairs.cnt, stepper.rows.start
     out = set()
-    for i in range(nbr.shape[0]):
-        row = nbr[i, : cnt[i]]
+    for i in range(cnt.shape[0]):
+        row = nbr[start[i] : start[i] + cnt[i]]
         assert np.all(np.diff(row) > 0), f"row {i} is not ascending without duplicates"
         out |= {(i, int(j)) for j in row}
     return out
@@ -215,14 +215,17 @@ def test_nearest_fluid_neighbour_is_the_brute_force_minimum(scheme_name: str) ->
     x[11] = x[12]  # a coincident fluid pair
     nt = x.shape[0]
     rows = refresh_verlet_rows(x, n_fluid, support, skin, new_verlet_rows(nt, 8))
-    nbr, cnt, w, f = new_pair_rows(nt, rows.cand.shape[1])
+    nbr, cnt, w, f = new_pair_rows(nt, rows.cand.shape[0])
+    start, width = rows.start, rows.grid.shape[1]
     dmin = np.full(nt, -1.0)
     if scheme_name == "paper":
         mass = np.full(nt, 1e-3)
-        pe.summation_density(x, rows.cand, rows.ncand, h, n_fluid, mass, mass / 1000.0, 10.0,
+        pe.summation_density(x, rows.cand, rows.ncand, start, width, h, n_fluid, mass,
+                             mass / 1000.0, 10.0,
                              np.zeros(nt), np.zeros(nt), np.zeros(nt), dmin, nbr, cnt, w, f)
     else:
-        te.density_pass(x, rows.cand, rows.ncand, h, n_fluid, 1e-3, 10.0, 1000.0, np.zeros(nt),
+        te.density_pass(x, rows.cand, rows.ncand, start, width, h, n_fluid, 1e-3, 10.0, 1000.0,
+                        np.zeros(nt),
                         np.zeros(nt), np.zeros(nt), dmin, nbr, cnt, w, f)
     fx = x[:n_fluid]
     dx = fx[:, None, 0] - fx[None, :, 0]

@@ -82,7 +82,8 @@ def test_the_gradient_sum_is_the_direct_sum_over_the_support(walls: str, kernel:
     kid, support = KERNELS[kernel]
     rows = refresh_verlet_rows(x, len(fx), support * d, SKIN * d, new_verlet_rows(len(x), 64))
     got = np.zeros((len(fx), 2))
-    gradient_sum(x, len(fx), d, kid, d * d, rows.cand, rows.ncand, got)
+    gradient_sum(x, len(fx), d, kid, d * d, rows.cand, rows.ncand, rows.start,
+                 rows.grid.shape[1], got)
     sep = x[: len(fx), None, :] - x[None, :, :]  # x_ij = x_i - x_j, every pair
     r = np.hypot(sep[..., 0], sep[..., 1])
     q = r / d

@@ -68,12 +68,12 @@ def numba_evaluate(fluid_x, fluid_u, fluid_ut, wall_x, wall_u, params: TVFParams
     ab = np.zeros((nt, 2))
     stress = np.zeros((nt, 4))
     # deliberately small rows: they must grow
-    _, pairs, _ = evaluate(k, x, u, ut, u, rho, p, new_verlet_rows(nt, 4), new_pair_rows(nt, 4),
-                           vol, np.zeros(nt), ghost, stress, a, ab)
+    rows, pairs, _ = evaluate(k, x, u, ut, u, rho, p, new_verlet_rows(nt, 4),
+                              new_pair_rows(nt, 4), vol, np.zeros(nt), ghost, stress, a, ab)
     return dict(V=vol, rho=rho[:nf], p=p[:nf], p_wall=p[nf:], rho_wall=rho[nf:],
                 u_ghost=ghost[nf:], a=a[:nf], ab=ab[:nf],
                 all=dict(k=k, x=x, u=u, vol=vol, rho=rho, p=p, ghost=ghost, stress=stress,
-                         pairs=pairs))
+                         pairs=pairs, start=rows.start, width=rows.grid.shape[1]))
 
 
 def lattice(n: int, params: TVFParams):
@@ -167,14 +167,16 @@ def test_acceleration_sums_are_those_of_the_one_loop_form() -> None:
     k, x, uu, vol, rho, p, ghost, s = (e[name] for name in
                                        ("k", "x", "u", "vol", "rho", "p", "ghost", "stress"))
     nbr, cnt, _, f = e["pairs"]
+    start = e["start"]
     eps_h2 = k.viscous_eps * k.h * k.h
     walls_seen = 0
     for i in range(nf):
         ax = ay = bx = by = 0.0
         for c in range(cnt[i]):
-            j = int(nbr[i, c])
+            j = int(nbr[start[i] + c])
+            fc = f[start[i] + c]
             dx, dy = x[i, 0] - x[j, 0], x[i, 1] - x[j, 1]
-            wx, wy = f[i, c] * dx, f[i, c] * dy
+            wx, wy = fc * dx, fc * dy
             g = (vol[i] * vol[i] + vol[j] * vol[j]) / k.mass
             inv = 1.0 / (rho[i] + rho[j])
             pt = (rho[j] * p[i] + rho[i] * p[j]) * inv

@@ -26,7 +26,7 @@ from ..schemes import get_scheme
 from ..solver.compile_lock import first_compile
 from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
 from ..solver.loop import RunResult
-from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows
+from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks
 from .case import initial_particles, read_start, result_to_run_data
 
@@ -37,29 +37,30 @@ SKIN = 0.3  # Verlet skin for packing, in units of h
 
 
 @njit(cache=True, parallel=True)
-def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, out):
+def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
     """sum_j V_j grad_i W_ij [1/m] for the fluid particles over the candidate rows (fluid and
-    walls); ``kernel`` 0 = cubic spline (support 2h), 1 = quintic spline (3h). Blocked rows
-    (solver.row_blocks): the gather, the vectorised kernel, then the sums in ascending j; the
-    pair loop with the kernel inside it gave the same bits, 1.13x (cubic) and 1.66x (quintic)
-    slower per descent iteration at 60^2. The scratch arrays are allocated one per statement,
-    as in the schemes' passes (row_blocks says why)."""
+    walls; back to back from start, none longer than width); ``kernel`` 0 = cubic spline
+    (support 2h), 1 = quintic spline (3h). Blocked rows (solver.row_blocks): the gather, the
+    vectorised kernel, then the sums in ascending j; the pair loop with the kernel inside it
+    gave the same bits, 1.13x (cubic) and 1.66x (quintic) slower per descent iteration at 60^2.
+    The scratch arrays are allocated one per statement, as in the schemes' passes (row_blocks
+    says why)."""
     inv_h = 1.0 / h
     radius = (2.0 if kernel == 0 else 3.0) * h
     sigma = cubic_sigma(h) if kernel == 0 else quintic_sigma(h)
-    cap = cand.shape[1]
     for b in prange(n_blocks(n_fluid)):
-        dxs = np.empty(cap)
-        dys = np.empty(cap)
-        rs = np.empty(cap)
-        ws = np.empty(cap)
-        fs = np.empty(cap)
+        dxs = np.empty(width)
+        dys = np.empty(width)
+        rs = np.empty(width)
+        ws = np.empty(width)
+        fs = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             m = ncand[i]
+            row = cand[start[i] : start[i] + m]
             if kernel == 0:
-                kernel_row(x, cand, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
+                kernel_row(x, row, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             else:
-                kernel_row(x, cand, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
+                kernel_row(x, row, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
                            fs)
             sx = 0.0
             sy = 0.0
@@ -79,7 +80,8 @@ def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, r
     it = 0
     while it < max_iterations:
         rows = refresh_verlet_rows(x, n_fluid, support, SKIN * h, rows)
-        gradient_sum(x, n_fluid, h, kernel, volume, rows.cand, rows.ncand, grad)
+        gradient_sum(x, n_fluid, h, kernel, volume, rows.cand, rows.ncand, rows.start,
+                     row_width(rows), grad)
         amax = 0.0
         for i in range(n_fluid):
             amax = max(amax, 2.0 * math.hypot(grad[i, 0], grad[i, 1]))
@@ -156,7 +158,7 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
     rows = refresh_verlet_rows(x, n_fluid, support * h, SKIN * h, new_verlet_rows(x.shape[0], 64))
     grad = np.zeros((n_fluid, 2))
     gradient_sum(x, n_fluid, float(h), kid, float(spacing * spacing), rows.cand, rows.ncand,
-                 grad)
+                 rows.start, row_width(rows), grad)
     residual = np.hypot(grad[:, 0], grad[:, 1]) * h
     tree = cKDTree(x)
     pairs = tree.query_ball_point(fluid_x, support * h)

@@ -167,7 +167,7 @@ class Stepper:
         self.de = np.zeros(n)
         self.eps = np.zeros((n, 3))
         self.rows = new_verlet_rows(n, 32)
-        self.pairs = new_pair_rows(n, 32)
+        self.pairs = new_pair_rows(n, 0)  # sized at the first evaluation
         self.scratch = new_scratch(n)
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
-from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
     ROW_BLOCK,
     block_end,
@@ -92,16 +92,17 @@ def lennard_jones_factor(r: float, r0: float, wall_d: float, p1: int, p2: int) -
 # --- the passes --------------------------------------------------------------------------
 
 @njit(cache=True, parallel=True)
-def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new, p, vol_new, dmin,
-                      nbr, cnt, w, f):
+def summation_density(x, cand, ncand, start, width, h, n_fluid, mass, vol_old, sound, rho_new,
+                      p, vol_new, dmin, nbr, cnt, w, f):
     """Density (normalised summation) for fluid and walls alike [kg/m^3]:
     rho_i = (m_i W_ii + sum m_j W_ij) / ((m_i/rho_i) W_ii + sum (m_j/rho_j) W_ij), with the
     densities of the previous evaluation (vol_old = m/rho_old); then p_i from the equation of
     state (sound speed ``sound``) and vol_new = m/rho_i for the later passes (own entries
     only: this pass reads neither).
 
-    Also filters the candidate rows to the pairs with r < 2h into the PairRows arrays (nbr,
-    cnt, W_ij [1/m^2], F_ij [1/m^4]) and stores each fluid particle's nearest fluid
+    Also filters the candidate rows (back to back from start; none longer than width) to the
+    pairs with r < 2h into the PairRows arrays (nbr, cnt, W_ij [1/m^2], F_ij [1/m^4], in the
+    candidates' slots) and stores each fluid particle's nearest fluid
     neighbour within 2h [m] (inf if none) in dmin. (The parallel passes take arrays, not the
     namedtuple: Numba's parfors lost writes to a tuple member's 1-D array, measured.)
     Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums.
@@ -111,22 +112,28 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
     sigma = cubic_sigma(h)
     w0 = cubic_w(0.0, h)
     n = x.shape[0]
-    cap = cand.shape[1]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(cap)
-        dys = np.empty(cap)
-        rs = np.empty(cap)
-        ws = np.empty(cap)
-        fs = np.empty(cap)
+        dxs = np.empty(width)
+        dys = np.empty(width)
+        rs = np.empty(width)
+        ws = np.empty(width)
+        fs = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
-            kernel_row(x, cand, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
+            o = start[i]
+            # row i as views: indexed by a loop counter, not by o + c, each access skips
+            # Numba's negative-index fix-up (solver.neighbours)
+            cand_i = cand[o : o + m]
+            nbr_i = nbr[o : o + m]
+            w_i = w[o : o + m]
+            f_i = f[o : o + m]
+            kernel_row(x, cand_i, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             num = mass[i] * w0
             den = vol_old[i] * w0
             near = math.inf
             k = 0
             for c in range(m):
-                j = cand[i, c]
+                j = cand_i[c]
                 r = rs[c]
                 wij = ws[c]
                 num += mass[j] * wij
@@ -135,9 +142,9 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
                 # only for a real pair; the minimum takes a penalty rather than a ternary
                 # (solver.row_blocks)
                 near = min(near, counted_distance(r, (j < n_fluid) & (r < radius)))
-                nbr[i, k] = j
-                w[i, k] = wij
-                f[i, k] = fs[c]
+                nbr_i[k] = j
+                w_i[k] = wij
+                f_i[k] = fs[c]
                 k += r < radius
             cnt[i] = k
             rho_new[i] = num / den
@@ -147,27 +154,29 @@ def summation_density(x, cand, ncand, h, n_fluid, mass, vol_old, sound, rho_new,
 
 
 @njit(cache=True, parallel=True)
-def strain_rate(x, nbr, cnt, f, vol, v, eta, rho, p, eps, pr2, tr2):
+def strain_rate(x, nbr, cnt, start, width, f, vol, v, eta, rho, p, eps, pr2, tr2):
     """Viscous stress: eps_i^ab summed over the pairs [1/s], vol = m/rho with the new
     densities, grad W = F x_ij; eps columns xx, xy, yy. Then each particle's pr2 = p/rho^2
     and tr2 = tau/rho^2 with tau = eta eps, which the force pass reads for every neighbour.
     Each row in two loops: the pair terms into contiguous scratch (vectorised with gathers),
     then the sums in ascending j: the same bits as one loop, 1.1x faster (measured)."""
-    cap = nbr.shape[1]
-    n = nbr.shape[0]
+    n = cnt.shape[0]
     for b in prange(n_blocks(n)):
-        txx = np.empty(cap)
-        txy = np.empty(cap)
-        tyy = np.empty(cap)
+        txx = np.empty(width)
+        txy = np.empty(width)
+        tyy = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             vxi = v[i, 0]
             vyi = v[i, 1]
             xi = x[i, 0]
             yi = x[i, 1]
             m = cnt[i]
+            o = start[i]
+            nbr_i = nbr[o : o + m]
+            f_i = f[o : o + m]
             for k in range(m):
-                j = nbr[i, k]
-                fk = f[i, k]
+                j = nbr_i[k]
+                fk = f_i[k]
                 txx[k], txy[k], tyy[k] = strain_rate_pair(
                     vol[j], v[j, 0] - vxi, v[j, 1] - vyi, fk * (xi - x[j, 0]),
                     fk * (yi - x[j, 1]))
@@ -187,7 +196,7 @@ def strain_rate(x, nbr, cnt, f, vol, v, eta, rho, p, eps, pr2, tr2):
 
 
 @njit(cache=True, parallel=True)
-def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de):
+def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av, de):
     """dv/dt [m/s^2] (momentum + wall repulsion), XSPH increment av [m/s] and de/dt
     [J/(kg s)] of the fluid particles, with pr2 = p/rho^2 and tr2 = tau/rho^2 (tau = eta eps;
     columns xx, xy, yy) per particle; ``k_`` the PaperConstants."""
@@ -201,12 +210,17 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de):
         he = 0.0
         xi = x[i, 0]
         yi = x[i, 1]
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        o = start[i]
+        m_i = cnt[i]
+        nbr_i = nbr[o : o + m_i]
+        w_i = w[o : o + m_i]
+        f_i = f[o : o + m_i]
+        for k in range(m_i):
+            j = nbr_i[k]
             dx = xi - x[j, 0]
             dy = yi - x[j, 1]
-            wx = f[i, k] * dx
-            wy = f[i, k] * dy
+            wx = f_i[k] * dx
+            wy = f_i[k] * dy
             pp = pr2[i] + pr2[j]
             m = mass[j]
             fx, fy = momentum_pair(m, pp, tr2[i, 0] + tr2[j, 0], tr2[i, 1] + tr2[j, 1],
@@ -216,7 +230,7 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de):
             dvx = v[i, 0] - v[j, 0]
             dvy = v[i, 1] - v[j, 1]
             he += energy_pair(m, pp, dvx, dvy, wx, wy)
-            cx = xsph_weight(m, rho[i], rho[j], w[i, k])
+            cx = xsph_weight(m, rho[i], rho[j], w_i[k])
             sx -= cx * dvx
             sy -= cx * dvy
             if j >= n_fluid:
@@ -252,8 +266,8 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     for i in range(k_.n_fluid, nt):
         rho[i], p[i] = wall_reset(k_.rho0, k_.c)
     rows = refresh_verlet_rows(x, k_.n_fluid, 2.0 * k_.h, SKIN * k_.h, rows)
-    if pairs.nbr.shape[1] < rows.cand.shape[1]:
-        pairs = new_pair_rows(nt, rows.cand.shape[1])
+    if pairs.nbr.shape[0] < rows.cand.shape[0]:
+        pairs = new_pair_rows(nt, rows.cand.shape[0])
     vol = scratch[0]
     pr2 = scratch[1]
     tr2 = scratch[2:5].T  # (N, 3): xx, xy, yy of particle i at tr2[i]
@@ -262,8 +276,10 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     for i in range(nt):
         vol[i] = mass[i] / rho[i]
     nbr, cnt, w, f = pairs
-    summation_density(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, mass, vol, k_.c, rho, p,
-                      vol_new, dmin, nbr, cnt, w, f)
-    strain_rate(x, nbr, cnt, f, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
-    fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, w, f, a, av, de)
+    start = rows.start
+    width = row_width(rows)
+    summation_density(x, rows.cand, rows.ncand, start, width, k_.h, k_.n_fluid, mass, vol, k_.c,
+                      rho, p, vol_new, dmin, nbr, cnt, w, f)
+    strain_rate(x, nbr, cnt, start, width, f, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
+    fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av, de)
     return rows, pairs, dmin[:k_.n_fluid].min()

@@ -182,7 +182,7 @@ class Stepper:
         self.a = np.zeros((n, 2))
         self.ab = np.zeros((n, 2))
         self.rows = new_verlet_rows(n, 64)
-        self.pairs = new_pair_rows(n, 64)
+        self.pairs = new_pair_rows(n, 0)  # sized at the first evaluation
         self.vol = np.zeros(n)
         self.dmin = np.zeros(n)
         self.u_ghost = np.zeros((n, 2))

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
-from ..solver.neighbours import new_pair_rows, refresh_verlet_rows
+from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
     ROW_BLOCK,
     TWO_LOOP_SUMS,
@@ -91,37 +91,44 @@ def artificial_stress(rho: float, ux: float, uy: float, utx: float, uty: float
 # --- the passes ------------------------------------------------------------------------
 
 @njit(cache=True, parallel=True)
-def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr, cnt, w, f):
+def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, nbr,
+                 cnt, w, f):
     """Density and volume: V_i = 1 / sum_j W_ij over all particles (self included) [m^2]; fluid
-    rho = m/V [kg/m^3] and p from the EOS. Filters the candidates to the pairs 0 < r < 3h,
-    storing j and, for a fluid particle, F_ij (grad_i W_ij = F_ij x_ij), for a wall
-    particle W_ij; dmin = nearest fluid neighbour of each fluid particle [m].
-    Blocked rows (solver.row_blocks): gather, vectorised kernel, then compaction and sums."""
+    rho = m/V [kg/m^3] and p from the EOS. Filters the candidates (back to back from start; none
+    longer than width) to the pairs 0 < r < 3h, in the candidates' slots, storing j and, for a
+    fluid particle, F_ij (grad_i W_ij = F_ij x_ij), for a wall particle W_ij; dmin = nearest
+    fluid neighbour of each fluid particle [m]. Blocked rows (solver.row_blocks): gather,
+    vectorised kernel, then compaction and sums."""
     radius = QUINTIC_SUPPORT * h
     inv_h = 1.0 / h
     sigma = quintic_sigma(h)
     w0 = quintic_w(0.0, h)
     n = x.shape[0]
-    cap = cand.shape[1]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(cap)
-        dys = np.empty(cap)
-        rs = np.empty(cap)
-        ws = np.empty(cap)
-        fs = np.empty(cap)
+        dxs = np.empty(width)
+        dys = np.empty(width)
+        rs = np.empty(width)
+        ws = np.empty(width)
+        fs = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
+            o = start[i]
             fluid = i < n_fluid
             # fluid rows keep F (the acceleration pass), wall rows W (the wall pass), so
             # that 12 bytes per pair go to memory and back; chosen once per row, not per pair
             dst = f if fluid else w
             vals = fs if fluid else ws
-            kernel_row(x, cand, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
+            # row i as views: indexed by a loop counter, not by o + c, each access skips
+            # Numba's negative-index fix-up (solver.neighbours)
+            cand_i = cand[o : o + m]
+            nbr_i = nbr[o : o + m]
+            dst_i = dst[o : o + m]
+            kernel_row(x, cand_i, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
             total = w0
             near = math.inf
             k = 0
             for c in range(m):
-                j = cand[i, c]
+                j = cand_i[c]
                 r = rs[c]
                 wij = ws[c]
                 total += wij
@@ -130,8 +137,8 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
                 # rather than a ternary (solver.row_blocks)
                 keep = (0.0 < r) & (r < radius)
                 near = min(near, counted_distance(r, (j < n_fluid) & keep))
-                nbr[i, k] = j
-                dst[i, k] = vals[c]
+                nbr_i[k] = j
+                dst_i[k] = vals[c]
                 k += keep
             cnt[i] = k
             vol[i] = 1.0 / total
@@ -142,19 +149,23 @@ def density_pass(x, cand, ncand, h, n_fluid, mass, c0, rho0, vol, rho, p, dmin, 
 
 
 @njit(cache=True, parallel=True)
-def wall_pass(n_fluid, rho0, p0, u, u_wall, nbr, cnt, w, rho, p, u_ghost):
+def wall_pass(n_fluid, rho0, p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost):
     """Generalised walls over fluid neighbours only: p_w = sum p_f W / sum W (0 without fluid
     neighbours), rho_w from the inverse EOS, u_ghost = 2 u_prescribed - sum u_f W / sum W."""
-    nt = nbr.shape[0]
+    nt = cnt.shape[0]
     for i in prange(n_fluid, nt):
         sw = 0.0
         sp = 0.0
         sx = 0.0
         sy = 0.0
-        for k in range(cnt[i]):
-            j = nbr[i, k]
+        o = start[i]
+        m = cnt[i]
+        nbr_i = nbr[o : o + m]
+        w_i = w[o : o + m]
+        for k in range(m):
+            j = nbr_i[k]
             if j < n_fluid:
-                wij = w[i, k]
+                wij = w_i[k]
                 sw += wij
                 sp += p[j] * wij
                 sx += u[j, 0] * wij
@@ -203,7 +214,7 @@ def acceleration_terms(k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, fk, 
 
 
 @njit(cache=True, parallel=True)
-def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab):
+def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, width, f, a, ab):
     """Fluid accelerations [m/s^2]: a = pressure (all j) + viscosity (fluid j) + no slip (wall
     j, with u_ghost) + artificial stress (fluid j); ab = background pressure (all j);
     grad W = F x_ij. Each sum runs over the row in ascending j, each pair's terms in that
@@ -211,29 +222,31 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab
     scratch, then the sums): the same bits (solver.row_blocks)."""
     n_fluid = k_.n_fluid
     eps_h2 = k_.viscous_eps * k_.h * k_.h
-    cap = nbr.shape[1]
     for b in prange(n_blocks(n_fluid)):
-        px = np.empty(cap)
-        py = np.empty(cap)
-        bxs = np.empty(cap)
-        bys = np.empty(cap)
-        vx = np.empty(cap)
-        vy = np.empty(cap)
-        sx = np.empty(cap)
-        sy = np.empty(cap)
+        px = np.empty(width)
+        py = np.empty(width)
+        bxs = np.empty(width)
+        bys = np.empty(width)
+        vx = np.empty(width)
+        vy = np.empty(width)
+        sx = np.empty(width)
+        sy = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             own = (x[i, 0], x[i, 1], vol[i], rho[i], p[i], u[i, 0], u[i, 1], stress[i, 0],
                    stress[i, 1], stress[i, 2], stress[i, 3])
             m = cnt[i]
+            o = start[i]
             ax = 0.0
             ay = 0.0
             bx = 0.0
             by = 0.0
             if TWO_LOOP_SUMS:
+                # entries o + k, not views of the row: with views LLVM no longer vectorised
+                # this loop with gathers for AVX-512 (tests/test_loop_forms.py)
                 for k in range(m):
                     px[k], py[k], bxs[k], bys[k], vx[k], vy[k], sx[k], sy[k] = \
                         acceleration_terms(k_, eps_h2, own, x, u, u_ghost, vol, rho, p,
-                                           stress, f[i, k], nbr[i, k])
+                                           stress, f[o + k], nbr[o + k])
                 for k in range(m):
                     ax -= px[k]
                     ay -= py[k]
@@ -244,10 +257,12 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab
                     ax += sx[k]
                     ay += sy[k]
             else:
+                nbr_i = nbr[o : o + m]
+                f_i = f[o : o + m]
                 for k in range(m):
                     tpx, tpy, tbx, tby, tvx, tvy, tsx, tsy = acceleration_terms(
-                        k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, f[i, k],
-                        nbr[i, k])
+                        k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, f_i[k],
+                        nbr_i[k])
                     ax -= tpx
                     ay -= tpy
                     bx -= tbx
@@ -269,12 +284,14 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
     distance [m]); either set of rows may have been enlarged."""
     nt = x.shape[0]
     rows = refresh_verlet_rows(x, k_.n_fluid, QUINTIC_SUPPORT * k_.h, SKIN * k_.h, rows)
-    if pairs.nbr.shape[1] < rows.cand.shape[1]:
-        pairs = new_pair_rows(nt, rows.cand.shape[1])
+    if pairs.nbr.shape[0] < rows.cand.shape[0]:
+        pairs = new_pair_rows(nt, rows.cand.shape[0])
     nbr, cnt, w, f = pairs
-    density_pass(x, rows.cand, rows.ncand, k_.h, k_.n_fluid, k_.mass, k_.c0, k_.rho0, vol, rho,
-                 p, dmin, nbr, cnt, w, f)
-    wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, w, rho, p, u_ghost)
+    start = rows.start
+    width = row_width(rows)
+    density_pass(x, rows.cand, rows.ncand, start, width, k_.h, k_.n_fluid, k_.mass, k_.c0,
+                 k_.rho0, vol, rho, p, dmin, nbr, cnt, w, f)
+    wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost)
     stress_pass(k_.n_fluid, rho, u, ut, stress)
-    acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, f, a, ab)
+    acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, width, f, a, ab)
     return rows, pairs, dmin[:k_.n_fluid].min()

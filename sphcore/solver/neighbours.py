@@ -10,6 +10,15 @@ skin) and rebuilds them when the two largest fluid displacements since the last 
 the skin;
 a scheme filters them to the exact r < support pairs every evaluation and stores each pair's
 kernel values once in ``PairRows``, so its pairs are exactly those of a fresh search.
+
+The rows of a run are stored back to back: row i holds entries start[i] .. start[i+1] - 1 of
+flat arrays, and the pairs of row i the first cnt[i] of the same slots (a build fills rows of
+a fixed width first, then packs them). Rows of a fixed width (room for the most candidates any
+particle has) left 60 % of every row empty, and once a run's rows outgrew the L3 cache (from
+about 120^2 particles on a 16 MB L3) the passes that stream them slowed 1.7x per particle:
+`paper` 160^2 410-424 -> 269-274 ns per particle-step, `tvf` 530-579 -> 426-437 (measured).
+The passes index a row through views of it (cand[o : o + m]), not as cand[o + c]: a loop
+counter needs no negative-index fix-up, an offset read from memory does.
 """
 
 from __future__ import annotations
@@ -136,11 +145,13 @@ def find_neighbours_into(x: np.ndarray, radius: float, lo: float, hi: float, nbr
 # acceleration passes ran 16 % and 8 % faster with uint32, measured; bit-identical).
 INDEX = np.uint32
 
-# Verlet candidate rows: cand (N, cap) INDEX ascending j, ncand (N,), xref (N, 2) positions at
-# the last build [m] (nan: never built), dist (N, cap) scratch of the build [m].
-VerletRows = namedtuple("VerletRows", ["cand", "ncand", "xref", "dist"])
-# The exact pairs of one evaluation: nbr (N, cap) INDEX, cnt (N,), w = W_ij [1/m^2] and
-# f = F_ij [1/m^4] with grad_i W_ij = F_ij (x_i - x_j), filled by a scheme's first pass and
+# Verlet candidate rows, back to back: row i is cand[start[i] : start[i] + ncand[i]] (INDEX,
+# ascending j; start (N + 1,)); xref (N, 2) positions at the last build [m] (nan: never built);
+# grid (N, width) INDEX and dist (N, width) [m] the fixed-width rows a build fills first.
+VerletRows = namedtuple("VerletRows", ["cand", "ncand", "start", "xref", "grid", "dist"])
+# The exact pairs of one evaluation, in the slots of the candidate rows: row i is
+# nbr[start[i] : start[i] + cnt[i]] (INDEX), with w = W_ij [1/m^2] and f = F_ij [1/m^4]
+# (grad_i W_ij = F_ij (x_i - x_j)) at the same entries; filled by a scheme's first pass and
 # read by the later ones. The later passes form grad W from F and the separation they gather
 # anyway: the same bits as a stored gradient (one product either way) with 20 instead of 28
 # bytes per pair to write and read back (the density pass ran 1.3-1.4x faster, measured).
@@ -148,18 +159,50 @@ PairRows = namedtuple("PairRows", ["nbr", "cnt", "w", "f"])
 
 
 @njit(cache=True)
-def new_verlet_rows(n: int, cap: int) -> VerletRows:
-    """Empty candidate rows for n particles with capacity cap; the first refresh builds them."""
-    return VerletRows(np.empty((n, cap), INDEX), np.zeros(n, np.int64),
-                      np.full((n, 2), np.nan), np.empty((n, cap)))
+def new_verlet_rows(n: int, width: int) -> VerletRows:
+    """Empty candidate rows for n particles, built at first in rows of ``width`` entries
+    (widened when a row needs more); the first refresh builds them."""
+    return VerletRows(np.empty(0, INDEX), np.zeros(n, np.int64), np.zeros(n + 1, np.int64),
+                      np.full((n, 2), np.nan), np.empty((n, width), INDEX),
+                      np.empty((n, width)))
 
 
 @njit(cache=True)
-def new_pair_rows(n: int, cap: int) -> PairRows:
-    """Pair rows for n particles with capacity cap (at least the candidate rows' capacity)."""
-    shape = (n, cap)
-    return PairRows(np.empty(shape, INDEX), np.zeros(n, np.int64), np.empty(shape),
-                    np.empty(shape))
+def new_pair_rows(n: int, size: int) -> PairRows:
+    """Pair rows for n particles in ``size`` slots (at least the candidate rows' size)."""
+    return PairRows(np.empty(size, INDEX), np.zeros(n, np.int64), np.empty(size),
+                    np.empty(size))
+
+
+@njit(cache=True, inline="always")
+def row_width(rows: VerletRows) -> int:
+    """An upper bound of every row's length (candidates and pairs): scratch size of a pass."""
+    return rows.grid.shape[1]
+
+
+@njit(cache=True, parallel=True)
+def _pack_rows(grid, ncand, start, cand):
+    # row i of the fixed-width build into its place in the back-to-back rows
+    for i in prange(ncand.shape[0]):
+        o = start[i]
+        for c in range(ncand[i]):
+            cand[o + c] = grid[i, c]
+
+
+@njit(cache=True)
+def _back_to_back(rows: VerletRows) -> VerletRows:
+    """The rows of a fresh build (rows.grid) stored back to back; cand is enlarged (with an
+    eighth to spare, so that a growing flow does not reallocate at every build) when needed."""
+    ncand = rows.ncand
+    start = rows.start
+    n = ncand.shape[0]
+    for i in range(n):
+        start[i + 1] = start[i] + ncand[i]
+    cand = rows.cand
+    if start[n] > cand.shape[0]:
+        cand = np.empty(start[n] + start[n] // 8 + 64, INDEX)
+    _pack_rows(rows.grid, ncand, start, cand)
+    return VerletRows(cand, ncand, start, rows.xref, rows.grid, rows.dist)
 
 
 @njit(cache=True)
@@ -191,9 +234,11 @@ def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float
         lo = min(lo, x[i, 0], x[i, 1])
         hi = max(hi, x[i, 0], x[i, 1])
     radius = support + skin
-    need = find_neighbours_into(x, radius, lo, hi, rows.cand, rows.dist, rows.ncand)
-    if need > rows.cand.shape[1]:
-        rows = new_verlet_rows(nt, need + 8)
-        find_neighbours_into(x, radius, lo, hi, rows.cand, rows.dist, rows.ncand)
+    need = find_neighbours_into(x, radius, lo, hi, rows.grid, rows.dist, rows.ncand)
+    if need > rows.grid.shape[1]:
+        wider = new_verlet_rows(nt, need + 8)
+        rows = VerletRows(rows.cand, wider.ncand, wider.start, wider.xref, wider.grid,
+                          wider.dist)
+        find_neighbours_into(x, radius, lo, hi, rows.grid, rows.dist, rows.ncand)
     rows.xref[:, :] = x
-    return rows
+    return _back_to_back(rows)

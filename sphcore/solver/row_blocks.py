@@ -78,22 +78,22 @@ def block_end(b: int, n: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def gather_separations(x, cand, i, m, dxs, dys) -> None:
-    """dxs[c], dys[c] = x_i - x_j for the first m candidates j = cand[i, c] [m]."""
+def gather_separations(x, row, i, m, dxs, dys) -> None:
+    """dxs[c], dys[c] = x_i - x_j for the first m candidates j = row[c] of particle i [m]."""
     xi = x[i, 0]
     yi = x[i, 1]
     for c in range(m):
-        j = cand[i, c]
+        j = row[c]
         dxs[c] = xi - x[j, 0]
         dys[c] = yi - x[j, 1]
 
 
 @njit(cache=True, inline="always")
-def kernel_row(x, cand, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) -> None:
-    """Row i's first m candidates: separations dxs, dys [m], distances rs [m] and the kernel
-    pair values ws = W, fs = F (grad_i W = F x_ij) from ``pair(r, radius, inv_h, sigma)``,
-    the scheme's kernel; the loop after the gather is the vectorised one."""
-    gather_separations(x, cand, i, m, dxs, dys)
+def kernel_row(x, row, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) -> None:
+    """Particle i's first m candidates j = row[c]: separations dxs, dys [m], distances rs [m]
+    and the kernel pair values ws = W, fs = F (grad_i W = F x_ij) from ``pair(r, radius,
+    inv_h, sigma)``, the scheme's kernel; the loop after the gather is the vectorised one."""
+    gather_separations(x, row, i, m, dxs, dys)
     for c in range(m):
         r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
         rs[c] = r
