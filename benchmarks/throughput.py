@@ -55,12 +55,12 @@ def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
         best = min(best, time.perf_counter() - t0)
     total = state.n_total
     stepper = get_scheme(scheme).Stepper(state, params)
-    memory = solver_bytes(stepper)  # at the rows' starting capacity, before an evaluation
+    pairs = pairs_per_particle(stepper)
+    memory = solver_bytes(stepper)  # after that evaluation, at the sizes the rows had then
     return {"scheme": scheme, "n": n, "distribution": distribution, "threads": threads,
             "particles": total, "seconds_per_step": best / steps,
             "particle_steps_per_second": total * steps / best,
-            "pairs_per_particle": pairs_per_particle(stepper),
-            "bytes_per_particle": memory / total}
+            "pairs_per_particle": pairs, "bytes_per_particle": memory / total}
 
 
 def pairs_per_particle(stepper) -> float:
@@ -74,7 +74,7 @@ def pairs_per_particle(stepper) -> float:
 
 def solver_bytes(stepper) -> int:
     """Bytes of every array the solver holds during a run: the particles, the Verlet and pair
-    rows (at their starting capacity), the per-particle work arrays."""
+    rows (as they are sized now), the per-particle work arrays."""
     seen: dict[int, int] = {}
 
     def add(obj) -> None:
