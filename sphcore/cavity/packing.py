@@ -56,12 +56,13 @@ def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
         fs = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             m = ncand[i]
-            row = cand[start[i] : start[i] + m]
+            o = start[i]
             if kernel == 0:
-                kernel_row(x, row, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
-            else:
-                kernel_row(x, row, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
+                kernel_row(x, cand, o, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
                            fs)
+            else:
+                kernel_row(x, cand, o, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs,
+                           ws, fs)
             sx = 0.0
             sy = 0.0
             for c in range(m):

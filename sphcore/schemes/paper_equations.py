@@ -26,6 +26,7 @@ from ..solver.row_blocks import (
     ROW_BLOCK,
     block_end,
     counted_distance,
+    entry,
     kernel_row,
     n_blocks,
     nearest_or_inf,
@@ -121,19 +122,14 @@ def summation_density(x, cand, ncand, start, width, h, n_fluid, mass, vol_old, s
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             o = start[i]
-            # row i as views: indexed by a loop counter, not by o + c, each access skips
-            # Numba's negative-index fix-up (solver.neighbours)
-            cand_i = cand[o : o + m]
-            nbr_i = nbr[o : o + m]
-            w_i = w[o : o + m]
-            f_i = f[o : o + m]
-            kernel_row(x, cand_i, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
+            kernel_row(x, cand, o, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
+                       fs)
             num = mass[i] * w0
             den = vol_old[i] * w0
             near = math.inf
             k = 0
             for c in range(m):
-                j = cand_i[c]
+                j = cand[entry(o, c)]
                 r = rs[c]
                 wij = ws[c]
                 num += mass[j] * wij
@@ -142,9 +138,10 @@ def summation_density(x, cand, ncand, start, width, h, n_fluid, mass, vol_old, s
                 # only for a real pair; the minimum takes a penalty rather than a ternary
                 # (solver.row_blocks)
                 near = min(near, counted_distance(r, (j < n_fluid) & (r < radius)))
-                nbr_i[k] = j
-                w_i[k] = wij
-                f_i[k] = fs[c]
+                q = entry(o, k)
+                nbr[q] = j
+                w[q] = wij
+                f[q] = fs[c]
                 k += r < radius
             cnt[i] = k
             rho_new[i] = num / den
@@ -172,11 +169,10 @@ def strain_rate(x, nbr, cnt, start, width, f, vol, v, eta, rho, p, eps, pr2, tr2
             yi = x[i, 1]
             m = cnt[i]
             o = start[i]
-            nbr_i = nbr[o : o + m]
-            f_i = f[o : o + m]
             for k in range(m):
-                j = nbr_i[k]
-                fk = f_i[k]
+                q = entry(o, k)
+                j = nbr[q]
+                fk = f[q]
                 txx[k], txy[k], tyy[k] = strain_rate_pair(
                     vol[j], v[j, 0] - vxi, v[j, 1] - vyi, fk * (xi - x[j, 0]),
                     fk * (yi - x[j, 1]))
@@ -211,16 +207,13 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av
         xi = x[i, 0]
         yi = x[i, 1]
         o = start[i]
-        m_i = cnt[i]
-        nbr_i = nbr[o : o + m_i]
-        w_i = w[o : o + m_i]
-        f_i = f[o : o + m_i]
-        for k in range(m_i):
-            j = nbr_i[k]
+        for k in range(cnt[i]):
+            q = entry(o, k)
+            j = nbr[q]
             dx = xi - x[j, 0]
             dy = yi - x[j, 1]
-            wx = f_i[k] * dx
-            wy = f_i[k] * dy
+            wx = f[q] * dx
+            wy = f[q] * dy
             pp = pr2[i] + pr2[j]
             m = mass[j]
             fx, fy = momentum_pair(m, pp, tr2[i, 0] + tr2[j, 0], tr2[i, 1] + tr2[j, 1],
@@ -230,7 +223,7 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av
             dvx = v[i, 0] - v[j, 0]
             dvy = v[i, 1] - v[j, 1]
             he += energy_pair(m, pp, dvx, dvy, wx, wy)
-            cx = xsph_weight(m, rho[i], rho[j], w_i[k])
+            cx = xsph_weight(m, rho[i], rho[j], w[q])
             sx -= cx * dvx
             sy -= cx * dvy
             if j >= n_fluid:

@@ -23,6 +23,7 @@ from ..solver.row_blocks import (
     TWO_LOOP_SUMS,
     block_end,
     counted_distance,
+    entry,
     kernel_row,
     n_blocks,
     nearest_or_inf,
@@ -118,17 +119,13 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
             # that 12 bytes per pair go to memory and back; chosen once per row, not per pair
             dst = f if fluid else w
             vals = fs if fluid else ws
-            # row i as views: indexed by a loop counter, not by o + c, each access skips
-            # Numba's negative-index fix-up (solver.neighbours)
-            cand_i = cand[o : o + m]
-            nbr_i = nbr[o : o + m]
-            dst_i = dst[o : o + m]
-            kernel_row(x, cand_i, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs)
+            kernel_row(x, cand, o, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
+                       fs)
             total = w0
             near = math.inf
             k = 0
             for c in range(m):
-                j = cand_i[c]
+                j = cand[entry(o, c)]
                 r = rs[c]
                 wij = ws[c]
                 total += wij
@@ -137,8 +134,9 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
                 # rather than a ternary (solver.row_blocks)
                 keep = (0.0 < r) & (r < radius)
                 near = min(near, counted_distance(r, (j < n_fluid) & keep))
-                nbr_i[k] = j
-                dst_i[k] = vals[c]
+                q = entry(o, k)
+                nbr[q] = j
+                dst[q] = vals[c]
                 k += keep
             cnt[i] = k
             vol[i] = 1.0 / total
@@ -159,13 +157,11 @@ def wall_pass(n_fluid, rho0, p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost)
         sx = 0.0
         sy = 0.0
         o = start[i]
-        m = cnt[i]
-        nbr_i = nbr[o : o + m]
-        w_i = w[o : o + m]
-        for k in range(m):
-            j = nbr_i[k]
+        for k in range(cnt[i]):
+            q = entry(o, k)
+            j = nbr[q]
             if j < n_fluid:
-                wij = w_i[k]
+                wij = w[q]
                 sw += wij
                 sp += p[j] * wij
                 sx += u[j, 0] * wij
@@ -241,12 +237,10 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
             bx = 0.0
             by = 0.0
             if TWO_LOOP_SUMS:
-                # entries o + k, not views of the row: with views LLVM no longer vectorised
-                # this loop with gathers for AVX-512 (tests/test_loop_forms.py)
                 for k in range(m):
                     px[k], py[k], bxs[k], bys[k], vx[k], vy[k], sx[k], sy[k] = \
                         acceleration_terms(k_, eps_h2, own, x, u, u_ghost, vol, rho, p,
-                                           stress, f[o + k], nbr[o + k])
+                                           stress, f[entry(o, k)], nbr[entry(o, k)])
                 for k in range(m):
                     ax -= px[k]
                     ay -= py[k]
@@ -257,12 +251,10 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
                     ax += sx[k]
                     ay += sy[k]
             else:
-                nbr_i = nbr[o : o + m]
-                f_i = f[o : o + m]
                 for k in range(m):
                     tpx, tpy, tbx, tby, tvx, tvy, tsx, tsy = acceleration_terms(
-                        k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, f_i[k],
-                        nbr_i[k])
+                        k_, eps_h2, own, x, u, u_ghost, vol, rho, p, stress, f[entry(o, k)],
+                        nbr[entry(o, k)])
                     ax -= tpx
                     ay -= tpy
                     bx -= tbx

@@ -16,9 +16,9 @@ flat arrays, and the pairs of row i the first cnt[i] of the same slots (a build 
 a fixed width first, then packs them). Rows of a fixed width (room for the most candidates any
 particle has) left 60 % of every row empty, and once a run's rows outgrew the L3 cache (from
 about 120^2 particles on a 16 MB L3) the passes that stream them slowed 1.7x per particle:
-`paper` 160^2 410-424 -> 269-274 ns per particle-step, `tvf` 530-579 -> 426-437 (measured).
-The passes index a row through views of it (cand[o : o + m]), not as cand[o + c]: a loop
-counter needs no negative-index fix-up, an offset read from memory does.
+`paper` 160^2 332-448 -> 222-236 ns per particle-step, `tvf` 505-619 -> 425-442 (measured).
+The passes index entry k of the row that starts at o as an unsigned o + k
+(solver.row_blocks.entry): signed, an offset read from memory costs a negative-index fix-up.
 """
 
 from __future__ import annotations

@@ -34,6 +34,7 @@ import math
 
 import llvmlite.binding as llvm
 import numba
+import numpy as np
 from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
@@ -78,22 +79,33 @@ def block_end(b: int, n: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def gather_separations(x, row, i, m, dxs, dys) -> None:
-    """dxs[c], dys[c] = x_i - x_j for the first m candidates j = row[c] of particle i [m]."""
+def entry(o: int, k: int) -> int:
+    """Entry k of the row that starts at entry o of the back-to-back rows (solver.neighbours),
+    as an unsigned index: Numba indexes with it directly, where the signed o + k, an offset
+    read from memory, costs a negative-index fix-up on every access (the paper strain pass
+    ran 1.45x slower with it, and as slowly with views of the row, measured)."""
+    return np.uint64(o) + np.uint64(k)
+
+
+@njit(cache=True, inline="always")
+def gather_separations(x, cand, o, i, m, dxs, dys) -> None:
+    """dxs[c], dys[c] = x_i - x_j for particle i's m candidates j, its row starting at entry
+    o of cand [m]."""
     xi = x[i, 0]
     yi = x[i, 1]
     for c in range(m):
-        j = row[c]
+        j = cand[entry(o, c)]
         dxs[c] = xi - x[j, 0]
         dys[c] = yi - x[j, 1]
 
 
 @njit(cache=True, inline="always")
-def kernel_row(x, row, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) -> None:
-    """Particle i's first m candidates j = row[c]: separations dxs, dys [m], distances rs [m]
-    and the kernel pair values ws = W, fs = F (grad_i W = F x_ij) from ``pair(r, radius,
-    inv_h, sigma)``, the scheme's kernel; the loop after the gather is the vectorised one."""
-    gather_separations(x, row, i, m, dxs, dys)
+def kernel_row(x, cand, o, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, fs) -> None:
+    """Particle i's m candidates (its row from entry o of cand): separations dxs, dys [m],
+    distances rs [m] and the kernel pair values ws = W, fs = F (grad_i W = F x_ij) from
+    ``pair(r, radius, inv_h, sigma)``, the scheme's kernel; the loop after the gather is the
+    vectorised one."""
+    gather_separations(x, cand, o, i, m, dxs, dys)
     for c in range(m):
         r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
         rs[c] = r
