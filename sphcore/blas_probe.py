@@ -46,12 +46,14 @@ class _ProbeSkippingLoader(importlib.abc.Loader):
         try:
             self.loader.exec_module(module)
         finally:
-            if PROBED_MODULE in sys.modules and sys.modules[PROBED_MODULE] is None:
+            if sys.modules.get(PROBED_MODULE, False) is None:
                 del sys.modules[PROBED_MODULE]
 
 
 class _ProbeSkippingFinder(importlib.abc.MetaPathFinder):
-    """Finds the probing module as the path finder does, with the loader above."""
+    """Finds the probing module as the path finder does, with the loader above. (It stays in
+    sys.meta_path: removing itself while the import system iterates that list would make the
+    import skip the finder after it.)"""
 
     def find_spec(self, name: str, path=None, target=None):  # noqa: ANN001, ANN201 (importlib's)
         if name != PROBING_MODULE or "scipy.linalg" in sys.modules:
@@ -69,5 +71,5 @@ _FINDER = _ProbeSkippingFinder()
 def skip_numba_blas_probe() -> None:
     """Let Numba's registries load in this process without SciPy's BLAS probe (see above).
     No effect once they are loaded; calling it again installs nothing more."""
-    if _FINDER not in sys.meta_path:
+    if _FINDER not in sys.meta_path and PROBING_MODULE not in sys.modules:
         sys.meta_path.insert(0, _FINDER)

@@ -29,7 +29,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from .row_blocks import ROW_BLOCK, block_end, n_blocks
+from .row_blocks import ROW_BLOCK, block_end, entry, n_blocks
 
 
 @njit(cache=True)
@@ -186,7 +186,7 @@ def _pack_rows(grid, ncand, start, cand):
     for i in prange(ncand.shape[0]):
         o = start[i]
         for c in range(ncand[i]):
-            cand[o + c] = grid[i, c]
+            cand[entry(o, c)] = grid[i, c]
 
 
 @njit(cache=True)
@@ -236,9 +236,7 @@ def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float
     radius = support + skin
     need = find_neighbours_into(x, radius, lo, hi, rows.grid, rows.dist, rows.ncand)
     if need > rows.grid.shape[1]:
-        wider = new_verlet_rows(nt, need + 8)
-        rows = VerletRows(rows.cand, wider.ncand, wider.start, wider.xref, wider.grid,
-                          wider.dist)
+        rows = new_verlet_rows(nt, need + 8)  # _back_to_back sizes its cand
         find_neighbours_into(x, radius, lo, hi, rows.grid, rows.dist, rows.ncand)
     rows.xref[:, :] = x
     return _back_to_back(rows)
