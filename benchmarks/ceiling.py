@@ -4,14 +4,21 @@ single-pass Numba WCSPH kernel, to set the solver's throughput against on the sa
     python benchmarks/ceiling.py [--n 84] [--steps 300] [--repeats 5] [--threads 1]
 
 The kernel does the least a weakly compressible SPH step can: particles in a periodic box
-(no walls), kept in cell order by a counting sort every step; one gather pass over the 3 x 3
-cells around each particle with the cubic spline (support 2h, h = spacing: about 12
-neighbours, as in the `paper` scheme) giving the continuity equation's d rho/dt and the
-pressure and Monaghan-viscosity acceleration; then symplectic Euler. Its arithmetic obeys the
-solver's rules (float64, no fast-math, sums in a fixed order); a second figure allows
-fast-math, which the solver does not, to show what reordering would buy. Before timing it
-checks two facts: a lattice at rest stays at rest, and a disturbed box keeps its total
-momentum to round-off. 84^2 = 7,056 particles matches the 7,040 of an 80^2 `paper` cavity.
+(no walls); the cubic spline (support 2h, h = spacing: about 12 neighbours, as in the `paper`
+scheme) giving the continuity equation's d rho/dt and the pressure and Monaghan-viscosity
+acceleration in one pass; then symplectic Euler. It is timed in two forms:
+- cell search every step: particles kept in cell order by a counting sort every step, one
+  gather pass over the 3 x 3 cells around each particle, a branch per candidate;
+- tuned, the yardstick: Verlet rows (radius 2h + 0.15h, rebuilt when the two largest
+  displacements reach the skin), stored back to back, and the pass in the solver's blocked
+  row loops (gather, a vectorised loop of pair terms, the sums): the form of the solver's
+  own passes, doing one pass of work where the `paper` scheme does three.
+Its arithmetic obeys the solver's rules (float64, no fast-math, sums in a fixed order); a
+second figure of each form allows fast-math, which the solver does not, to show what
+reordering would buy. Before timing it checks two facts: a lattice at rest stays at rest, and
+a disturbed box keeps its total momentum to round-off (tests/test_ceiling_kernel.py also
+checks that both forms give the same particles to round-off). 84^2 = 7,056 particles matches
+the 7,040 of an 80^2 `paper` cavity.
 """
 
 from __future__ import annotations
@@ -54,11 +61,12 @@ def _pass(x, v, rho, start, cell_of, ncell, box, h, mass, drho, acc):
         ay = 0.0
         for oy in range(-1, 2):
             yy = cy + oy
-            shift_y = -box if yy >= ncell else (box if yy < 0 else 0.0)
+            # j's periodic image sits at x_j + shift (a cell past the edge wraps to the start)
+            shift_y = box if yy >= ncell else (-box if yy < 0 else 0.0)
             yy %= ncell
             for ox in range(-1, 2):
                 xx = cx + ox
-                shift_x = -box if xx >= ncell else (box if xx < 0 else 0.0)
+                shift_x = box if xx >= ncell else (-box if xx < 0 else 0.0)
                 xx %= ncell
                 c = yy * ncell + xx
                 for j in range(start[c], start[c + 1]):
@@ -118,6 +126,157 @@ def compiled(fastmath: bool):
     return njit(fastmath=fastmath)(steps)
 
 
+# --- the tuned form: Verlet rows and blocked row loops, as the solver's passes --------------
+
+SKIN = 0.15  # Verlet skin [h], as the solver's schemes
+BLOCK = 64  # particles per block (solver.row_blocks.ROW_BLOCK)
+
+
+def _periodic_rows(x, box, radius, ncell):
+    """Candidate rows of every particle: all j != i closer than radius in the periodic box
+    (minimum image), back to back from offsets start (N + 1), ascending j."""
+    n = x.shape[0]
+    cstart, order, cell_of = bin_particles(x, 0.0, 0.0, box / ncell, ncell, ncell)
+    r2 = radius * radius
+    ncand = np.zeros(n, np.int64)
+    most = 0
+    for c in range(ncell * ncell):
+        most = max(most, cstart[c + 1] - cstart[c])
+    grid = np.empty((n, 9 * most), np.uint32)
+    for i in range(n):
+        ci = cell_of[i]
+        cx = ci % ncell
+        cy = ci // ncell
+        k = 0
+        for oy in range(-1, 2):
+            for ox in range(-1, 2):
+                c = ((cy + oy) % ncell) * ncell + (cx + ox) % ncell
+                for s in range(cstart[c], cstart[c + 1]):
+                    j = order[s]
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    dx -= box * np.round(dx / box)
+                    dy -= box * np.round(dy / box)
+                    if j != i and dx * dx + dy * dy < r2:
+                        grid[i, k] = j
+                        k += 1
+        grid[i, :k] = np.sort(grid[i, :k])
+        ncand[i] = k
+    start = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        start[i + 1] = start[i] + ncand[i]
+    cand = np.empty(start[n], np.uint32)
+    for i in range(n):
+        cand[start[i]:start[i + 1]] = grid[i, :ncand[i]]
+    return cand, ncand, start, int(ncand.max())
+
+
+def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
+    """d rho/dt and dv/dt from the candidate rows, one row at a time in three loops: gather
+    the candidates' x, v, rho into contiguous scratch; the pair terms in a loop of pure
+    arithmetic (vectorised; a candidate beyond 2h gives exactly 0); the sums in row order."""
+    n = x.shape[0]
+    radius = 2.0 * h
+    sigma = 10.0 / (7.0 * math.pi * h * h)
+    c2 = SOUND * SOUND
+    inv_box = 1.0 / box
+    for b in prange((n + BLOCK - 1) // BLOCK):
+        dxs = np.empty(width)
+        dys = np.empty(width)
+        dvx = np.empty(width)
+        dvy = np.empty(width)
+        rj = np.empty(width)
+        tr = np.empty(width)
+        tx = np.empty(width)
+        ty = np.empty(width)
+        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
+            o = np.uint64(start[i])
+            m = ncand[i]
+            xi = x[i, 0]
+            yi = x[i, 1]
+            vxi = v[i, 0]
+            vyi = v[i, 1]
+            for k in range(m):
+                j = cand[o + np.uint64(k)]
+                dxs[k] = xi - x[j, 0]
+                dys[k] = yi - x[j, 1]
+                dvx[k] = vxi - v[j, 0]
+                dvy[k] = vyi - v[j, 1]
+                rj[k] = rho[j]
+            pri = c2 * (rho[i] - RHO0) / (rho[i] * rho[i])
+            rhoi = rho[i]
+            for k in range(m):
+                dx = dxs[k] - box * np.round(dxs[k] * inv_box)
+                dy = dys[k] - box * np.round(dys[k] * inv_box)
+                r2 = dx * dx + dy * dy
+                r = math.sqrt(r2)
+                q = r / h
+                dwdq = -3.0 * q + 2.25 * q * q if q < 1.0 else -0.75 * max(2.0 - q, 0.0) ** 2
+                f = sigma * dwdq / (h * r) if r < radius else 0.0  # grad W = f x_ij
+                vr = dvx[k] * dx + dvy[k] * dy
+                mu = h * min(vr, 0.0) / (r2 + 0.01 * h * h)
+                visc = -ALPHA * SOUND * mu / (0.5 * (rhoi + rj[k]))
+                pj = c2 * (rj[k] - RHO0)
+                g = mass * (pri + pj / (rj[k] * rj[k]) + visc) * f
+                tr[k] = mass * vr * f
+                tx[k] = g * dx
+                ty[k] = g * dy
+            dr = 0.0
+            ax = 0.0
+            ay = 0.0
+            for k in range(m):
+                dr += tr[k]
+                ax -= tx[k]
+                ay -= ty[k]
+            drho[i] = dr
+            acc[i, 0] = ax
+            acc[i, 1] = ay
+
+
+def _verlet_steps(x, v, rho, nsteps, box, h, mass, dt):
+    """nsteps of pass and symplectic Euler, the rows rebuilt (in cell order) when the two
+    largest displacements since the last build reach the skin."""
+    ncell = int(box / ((2.0 + SKIN) * h))
+    drho = np.empty(x.shape[0])
+    acc = np.empty_like(x)
+    start, order, cell_of = bin_particles(x, 0.0, 0.0, box / ncell, ncell, ncell)
+    x, v, rho = x[order], v[order], rho[order]
+    cand, ncand, start, width = _periodic_rows(x, box, (2.0 + SKIN) * h, ncell)
+    xref = x.copy()
+    for _ in range(nsteps):
+        first = 0.0
+        second = 0.0
+        for i in range(x.shape[0]):
+            dx = x[i, 0] - xref[i, 0]
+            dy = x[i, 1] - xref[i, 1]
+            dx -= box * np.round(dx / box)
+            dy -= box * np.round(dy / box)
+            d = math.sqrt(dx * dx + dy * dy)
+            if d > second:
+                second = min(d, first)
+                first = max(d, first)
+        if first + second >= SKIN * h:
+            cand, ncand, start, width = _periodic_rows(x, box, (2.0 + SKIN) * h, ncell)
+            xref[:, :] = x
+        _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc)
+        for i in range(x.shape[0]):
+            v[i, 0] += dt * acc[i, 0]
+            v[i, 1] += dt * acc[i, 1]
+            x[i, 0] = (x[i, 0] + dt * v[i, 0]) % box
+            x[i, 1] = (x[i, 1] + dt * v[i, 1]) % box
+            rho[i] += dt * drho[i]
+    return x, v, rho
+
+
+def compiled_rows(fastmath: bool):
+    """The tuned step loop (Verlet rows, blocked row pass) with or without fast-math."""
+    rows = njit(fastmath=fastmath)(_periodic_rows)
+    pas = njit(parallel=True, fastmath=fastmath)(_row_pass)
+    scope = dict(_verlet_steps.__globals__, _periodic_rows=rows, _row_pass=pas)
+    steps = types.FunctionType(_verlet_steps.__code__, scope, "_verlet_steps")
+    return njit(fastmath=fastmath)(steps)
+
+
 def box_state(n: int, jitter: float, seed: int = 0):
     """n x n particles in the unit box, lattice plus a uniform shift of jitter spacings,
     at rest (jitter 0) or with a Taylor-Green velocity of 1e-2 m/s."""
@@ -144,6 +303,20 @@ def check(run) -> None:
     assert np.abs((mass * v1).sum(0) - p0).max() < 1e-14, "momentum must be conserved"
 
 
+def timed(run, n: int, steps: int, repeats: int) -> float:
+    """Best particle-steps per second of ``run`` over repeats, a disturbed box of n^2."""
+    check(run)
+    x, v, rho, d, mass = box_state(n, 0.2)
+    dt = 0.1 * d / SOUND
+    x, v, rho = run(x, v, rho, 50, 1.0, d, mass, dt)  # spin-up
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run(x.copy(), v.copy(), rho.copy(), steps, 1.0, d, mass, dt)
+        best = min(best, time.perf_counter() - t0)
+    return x.shape[0] * steps / best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=84)
@@ -152,21 +325,13 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
-    for fast in (False, True):
-        run = compiled(fast)
-        check(run)
-        x, v, rho, d, mass = box_state(args.n, 0.2)
-        dt = 0.1 * d / SOUND
-        x, v, rho = run(x, v, rho, 50, 1.0, d, mass, dt)  # spin-up
-        best = math.inf
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            run(x.copy(), v.copy(), rho.copy(), args.steps, 1.0, d, mass, dt)
-            best = min(best, time.perf_counter() - t0)
-        rate = x.shape[0] * args.steps / best
-        label = "fast-math" if fast else "IEEE, as the solver"
-        print(f"ceiling ({label}): {rate / 1e6:.2f} M particle-steps/s "
-              f"({x.shape[0]} particles, {args.threads} thread(s))", flush=True)
+    forms = (("cell search every step", compiled), ("Verlet rows, blocked pass", compiled_rows))
+    for name, make in forms:
+        for fast in (False, True):
+            rate = timed(make(fast), args.n, args.steps, args.repeats)
+            label = "fast-math" if fast else "IEEE, as the solver"
+            print(f"ceiling, {name} ({label}): {rate / 1e6:.2f} M particle-steps/s "
+                  f"({args.n ** 2} particles, {args.threads} thread(s))", flush=True)
 
 
 if __name__ == "__main__":
