@@ -1,10 +1,13 @@
 """Solver throughput: particle-steps per second (fluid + wall particles) by scheme, resolution,
 layout and thread count, the speed-up of two threads, how the time per step grows with N (as
 measured, and divided by the pairs per particle of the state) and the solver's memory per
-particle.
+particle; and, at 80^2 on one thread, each scheme's throughput as a fraction of this
+machine's tuned single-pass WCSPH kernel (benchmarks/ceiling.py), beside the fraction the
+speed targets ask (6 M/s for `paper`, 4 and 3.5 M/s for `tvf` regular and random, set on a
+core where that kernel runs at about 9 M/s).
 
     python benchmarks/throughput.py [--schemes paper tvf] [--steps 300] [--repeats 3]
-        [--sizes 20 40 60 80 160]
+        [--sizes 20 40 60 80 160] [--no-ceiling]
 
 Each measurement is the best of ``repeats`` runs of ``steps`` steps (the best is the least
 disturbed by other load on a shared machine), after a warm-up run that loads the compiled code.
@@ -30,6 +33,13 @@ from sphcore.records import HISTORY_FIELDS
 from sphcore.schemes import get_scheme
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.sources import source_hash
+
+# The speed targets as fractions of the tuned ceiling kernel [M/s over M/s]: set in absolute
+# figures on a core where the kernel runs at about 9 M/s, they carry over to another machine
+# as these fractions.
+CEILING_AT_TARGETS = 9.0
+TARGETS = {("paper", "regular"): 6.0, ("paper", "random"): 6.0, ("tvf", "regular"): 4.0,
+           ("tvf", "random"): 3.5}
 
 
 def simulate(state, params, **kwargs):
@@ -94,6 +104,15 @@ def solver_bytes(stepper) -> int:
     return sum(seen.values())
 
 
+def tuned_ceiling() -> float:
+    """This machine's tuned ceiling kernel (benchmarks/ceiling.py, IEEE, one thread, 84^2)
+    [particle-steps/s]; the solver's thread count is set per measurement afterwards."""
+    import ceiling  # beside this script
+
+    numba.set_num_threads(1)
+    return ceiling.timed(ceiling.compiled_rows(False), 84, 300, 5)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
@@ -103,7 +122,10 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--schemes", nargs="+", default=["paper", "tvf"])
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("throughput.json"))
+    ap.add_argument("--no-ceiling", action="store_true",
+                    help="skip timing the tuned ceiling kernel (and the fractions of it)")
     args = ap.parse_args()
+    ceiling_rate = None if args.no_ceiling else tuned_ceiling()
     rows = []
     print(f"{'scheme':>6} {'n':>4} {'layout':>8} {'thr':>3} {'N':>6} {'us/step':>9} "
           f"{'Mpart-steps/s':>14} {'pairs/part':>10} {'B/particle':>10}")
@@ -131,8 +153,17 @@ def main() -> None:
                                                  for r in sel]), 1)[0]
             print(f"time per step ~ N^{slope:.2f}, per step and pair ~ N^{per_pair:.2f} "
                   f"({scheme}, {dist}, {threads} thread(s))")
+    if ceiling_rate is not None:
+        print(f"tuned ceiling kernel, one thread: {ceiling_rate / 1e6:.2f} M particle-steps/s")
+        for r in rows:
+            target = TARGETS.get((r["scheme"], r["distribution"]))
+            if r["n"] == 80 and r["threads"] == 1 and target is not None:
+                print(f"{r['scheme']} {r['distribution']} 80^2: "
+                      f"{r['particle_steps_per_second'] / ceiling_rate:.2f} of the ceiling "
+                      f"(target {target / CEILING_AT_TARGETS:.2f})")
     meta = {"machine": platform.processor() or platform.machine(),
-            "cpus": numba.config.NUMBA_NUM_THREADS, "source_hash": source_hash(), "rows": rows}
+            "cpus": numba.config.NUMBA_NUM_THREADS, "source_hash": source_hash(),
+            "tuned_ceiling_particle_steps_per_second": ceiling_rate, "rows": rows}
     args.out.write_text(json.dumps(meta, indent=1))
 
 
