@@ -108,22 +108,32 @@ def _steps(x, v, rho, nsteps, box, h, mass, dt):
     for _ in range(nsteps):
         x, v, rho, start, cell_of = _sort(x, v, rho, ncell, box)
         _pass(x, v, rho, start, cell_of, ncell, box, h, mass, drho, acc)
-        for i in range(x.shape[0]):
-            v[i, 0] += dt * acc[i, 0]
-            v[i, 1] += dt * acc[i, 1]
-            x[i, 0] = (x[i, 0] + dt * v[i, 0]) % box
-            x[i, 1] = (x[i, 1] + dt * v[i, 1]) % box
-            rho[i] += dt * drho[i]
+        _euler(x, v, rho, acc, drho, dt, box)
     return x, v, rho
 
 
+def _euler(x, v, rho, acc, drho, dt, box):
+    """Symplectic Euler in the periodic box: v, then x with the new v, and rho."""
+    for i in range(x.shape[0]):
+        v[i, 0] += dt * acc[i, 0]
+        v[i, 1] += dt * acc[i, 1]
+        x[i, 0] = (x[i, 0] + dt * v[i, 0]) % box
+        x[i, 1] = (x[i, 1] + dt * v[i, 1]) % box
+        rho[i] += dt * drho[i]
+
+
+def _compile(steps, fastmath: bool, parallel_pass, **serial):
+    """``steps`` compiled with or without fast-math, calling its pass compiled parallel over
+    particles and its other helpers (``serial``, by the names it calls them) serial."""
+    scope = dict(steps.__globals__, _euler=njit(fastmath=fastmath)(_euler))
+    scope[parallel_pass.__name__] = njit(parallel=True, fastmath=fastmath)(parallel_pass)
+    scope.update({name: njit(fastmath=fastmath)(fn) for name, fn in serial.items()})
+    return njit(fastmath=fastmath)(types.FunctionType(steps.__code__, scope, steps.__name__))
+
+
 def compiled(fastmath: bool):
-    """The step loop compiled with or without fast-math (the pass parallel over particles)."""
-    sort = njit(fastmath=fastmath)(_sort)
-    pas = njit(parallel=True, fastmath=fastmath)(_pass)
-    scope = dict(_steps.__globals__, _sort=sort, _pass=pas)
-    steps = types.FunctionType(_steps.__code__, scope, "_steps")
-    return njit(fastmath=fastmath)(steps)
+    """The cell-search step loop compiled with or without fast-math."""
+    return _compile(_steps, fastmath, _pass, _sort=_sort)
 
 
 # --- the tuned form: Verlet rows and blocked row loops, as the solver's passes --------------
@@ -259,22 +269,13 @@ def _verlet_steps(x, v, rho, nsteps, box, h, mass, dt):
             cand, ncand, start, width = _periodic_rows(x, box, (2.0 + SKIN) * h, ncell)
             xref[:, :] = x
         _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc)
-        for i in range(x.shape[0]):
-            v[i, 0] += dt * acc[i, 0]
-            v[i, 1] += dt * acc[i, 1]
-            x[i, 0] = (x[i, 0] + dt * v[i, 0]) % box
-            x[i, 1] = (x[i, 1] + dt * v[i, 1]) % box
-            rho[i] += dt * drho[i]
+        _euler(x, v, rho, acc, drho, dt, box)
     return x, v, rho
 
 
 def compiled_rows(fastmath: bool):
     """The tuned step loop (Verlet rows, blocked row pass) with or without fast-math."""
-    rows = njit(fastmath=fastmath)(_periodic_rows)
-    pas = njit(parallel=True, fastmath=fastmath)(_row_pass)
-    scope = dict(_verlet_steps.__globals__, _periodic_rows=rows, _row_pass=pas)
-    steps = types.FunctionType(_verlet_steps.__code__, scope, "_verlet_steps")
-    return njit(fastmath=fastmath)(steps)
+    return _compile(_verlet_steps, fastmath, _row_pass, _periodic_rows=_periodic_rows)
 
 
 def box_state(n: int, jitter: float, seed: int = 0):
