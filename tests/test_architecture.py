@@ -81,6 +81,23 @@ def test_building_the_dag_imports_neither_numba_nor_matplotlib(tmp_path: Path) -
     assert res.stdout.strip().splitlines()[-1] == "[]"
 
 
+def test_writing_initial_layouts_imports_no_numba(tmp_path: Path) -> None:
+    # the `initial` job of every case, for both schemes, in a fresh process: it needs the
+    # scheme's walls, history and limits, not its compiled stepping
+    code = (
+        "import sys\n"
+        "from sphcore.cavity.case import write_initial\n"
+        "from sphcore.params import CaseSpec, SchemeParams, TVFParams\n"
+        "for i, params in enumerate((SchemeParams(), TVFParams())):\n"
+        f"    write_initial(CaseSpec('random', 20), params, {str(tmp_path)!r} + f'/{{i}}.h5')\n"
+        "print(sorted(m for m in ('numba', 'matplotlib') if m in sys.modules))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.strip().splitlines()[-1] == "[]"
+    assert (tmp_path / "0.h5").stat().st_size > 0 and (tmp_path / "1.h5").stat().st_size > 0
+
+
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_each_module_opens_with_what_it_owns(path: Path) -> None:
     doc = ast.get_docstring(ast.parse(path.read_text()))

@@ -15,6 +15,7 @@ import yaml
 
 from sphcore.params import SchemeParams, TVFParams
 from sphcore.schemes import paper, tvf
+from sphcore.solver import kernels
 
 CONFIG = Path(__file__).resolve().parents[1] / "config.yaml"
 
@@ -97,7 +98,7 @@ def test_paper_scheme_defaults_are_formulation_values() -> None:
         assert getattr(p, key) == value, f"SchemeParams.{key}"
     assert p.t_end is None
     assert p.run_steps * p.dt == pytest.approx(PAPER_T_END, rel=1e-12)
-    assert paper.KERNEL_SUPPORT == 2.0
+    assert paper.KERNEL_SUPPORT == 2.0 == kernels.SUPPORT  # the cubic the passes use
 
 
 def test_config_paper_block_is_formulation_values(config) -> None:
@@ -129,7 +130,7 @@ def test_tvf_defaults_are_tvf_md_values() -> None:
     for key, value in TVF.items():
         assert getattr(p, key) == value, f"TVFParams.{key}"
     assert p.t_end == TVF_T_END
-    assert tvf.KERNEL_SUPPORT == 3.0
+    assert tvf.KERNEL_SUPPORT == 3.0 == kernels.QUINTIC_SUPPORT  # the quintic the passes use
 
 
 def test_config_tvf_block_is_tvf_md_values(config) -> None:

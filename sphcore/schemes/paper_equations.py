@@ -1,5 +1,6 @@
 """The paper's SPH equations (Liu & Liu's shear-cavity code, docs/formulation.md), as Numba
-passes composed from one small inline function per equation; ``evaluate`` is one evaluation.
+passes composed from one small inline function per equation; ``evaluate`` is one evaluation
+and ``advance`` the leapfrog around it (the time levels are set out in schemes/paper.py).
 
 Every loop is a gather loop: particle i sums over its own pair row and writes only its own
 entries, so results do not depend on the thread count. Notation as in docs/formulation.md:
@@ -20,6 +21,16 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from ..records import (
+    FAIL_LEFT,
+    FAIL_NONE,
+    FAIL_NONFINITE,
+    H_DMIN,
+    H_KE,
+    H_RHO_MAX,
+    H_RHO_MIN,
+    H_VMAX,
+)
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
@@ -276,3 +287,88 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     strain_rate(x, nbr, cnt, start, width, f, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
     fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av, de)
     return rows, pairs, dmin[:k_.n_fluid].min()
+
+
+# --- the time stepping around evaluate (compiled with it) ---------------------------
+
+# A function of its own, not a loop with `break` inside advance: there Numba increfed and
+# decrefed the rows, pairs and scratch arrays that stay live across it on every particle
+# (as in the tvf scheme, where it cost 14 % of a step).
+@njit(cache=True)
+def kick_drift_check(x, v, a, av, kick, dt, n_fluid, length, xn, vn) -> tuple[int, int]:
+    """New fluid velocities vn = v + kick a + av [m/s] and positions xn = x + dt vn [m],
+    stopping at the first particle that is non-finite or outside [0, length]^2:
+    (fail code, particle), (FAIL_NONE, -1) when all are good."""
+    for i in range(n_fluid):
+        vx = v[i, 0] + kick * a[i, 0] + av[i, 0]
+        vy = v[i, 1] + kick * a[i, 1] + av[i, 1]
+        px = x[i, 0] + dt * vx
+        py = x[i, 1] + dt * vy
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(vx)
+                and math.isfinite(vy)):
+            return FAIL_NONFINITE, i
+        if px < 0.0 or px > length or py < 0.0 or py > length:
+            return FAIL_LEFT, i
+        vn[i, 0] = vx
+        vn[i, 1] = vy
+        xn[i, 0] = px
+        xn[i, 1] = py
+    return FAIL_NONE, -1
+
+
+@njit(cache=True)
+def advance(k_, x, v, rho, p, e, mass, a, av, de, eps, first, nsteps, hist, rows, pairs,
+            scratch):
+    """Advance nsteps of the book's leapfrog in place; returns (steps done, fail code,
+    failing particle, Verlet rows, pair rows). hist rows get the H_* columns of each step."""
+    nt = x.shape[0]
+    n_fluid = k_.n_fluid
+    dt = k_.dt
+    vv = v.copy()
+    xn = np.empty((n_fluid, 2))
+    vn = np.empty((n_fluid, 2))
+    rho_keep = rho.copy()
+    p_keep = p.copy()
+    for s in range(nsteps):
+        is_first = first and s == 0
+        for i in range(nt):
+            rho_keep[i] = rho[i]
+            p_keep[i] = p[i]
+        # v_pred = v^{k-1/2} + dt/2 a^{k-1} (v^0 itself at the first step)
+        half = 0.0 if is_first else 0.5 * dt
+        for i in range(n_fluid):
+            vv[i, 0] = v[i, 0] + half * a[i, 0]
+            vv[i, 1] = v[i, 1] + half * a[i, 1]
+        for i in range(n_fluid, nt):
+            vv[i, 0] = v[i, 0]
+            vv[i, 1] = v[i, 1]
+        rows, pairs, dmin = evaluate(k_, x, vv, rho, p, mass, rows, pairs, scratch, a, av, de,
+                                     eps)
+        kick = 0.5 * dt if is_first else dt
+        code, bad = kick_drift_check(x, v, a, av, kick, dt, n_fluid, k_.length, xn, vn)
+        if code != FAIL_NONE:
+            for i in range(nt):
+                rho[i] = rho_keep[i]
+                p[i] = p_keep[i]
+            return s, code, bad, rows, pairs
+        ke = 0.0
+        vmax = 0.0
+        rmin = math.inf
+        rmax = -math.inf
+        for i in range(n_fluid):
+            x[i, 0] = xn[i, 0]
+            x[i, 1] = xn[i, 1]
+            v[i, 0] = vn[i, 0]
+            v[i, 1] = vn[i, 1]
+            e[i] += kick * de[i]
+            sp2 = vn[i, 0] ** 2 + vn[i, 1] ** 2
+            ke += 0.5 * mass[i] * sp2
+            vmax = max(vmax, math.sqrt(sp2))
+            rmin = min(rmin, rho[i])
+            rmax = max(rmax, rho[i])
+        hist[s, H_KE] = ke
+        hist[s, H_VMAX] = vmax
+        hist[s, H_RHO_MIN] = rmin
+        hist[s, H_RHO_MAX] = rmax
+        hist[s, H_DMIN] = dmin
+    return nsteps, FAIL_NONE, -1, rows, pairs

@@ -1,5 +1,6 @@
-"""The `tvf` scheme: kick-drift-kick with the transport velocity around tvf_equations.evaluate,
-its stability limits, `auto` sound speed and time step, as the object the run loop calls.
+"""The `tvf` scheme as the object the run loop calls: its facts, stability limits, `auto`
+sound speed and time step, and the Stepper that runs kick-drift-kick with the transport
+velocity, compiled as tvf_equations.advance around tvf_equations.evaluate.
 
 Start: u = u~ = 0, evaluate a and a^b at the initial positions. Each step (TVF.md):
 1. u <- u + dt/2 a;  2. u~ <- u + dt/2 a^b (a^b of the previous evaluation);  3. x <- x + dt u~;
@@ -10,26 +11,19 @@ The reported velocity is u after step 5 (the momentum velocity).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
 from ..params import TVFParams
-from ..records import (
-    FAIL_LEFT,
-    FAIL_NONE,
-    FAIL_NONFINITE,
-    H_DMIN,
-    H_IN_WALLS,
-    H_KE,
-    H_RHO_MAX,
-    H_RHO_MIN,
-    H_VMAX,
-)
-from ..solver.kernels import QUINTIC_SUPPORT
-from ..solver.neighbours import new_pair_rows, new_verlet_rows
 from ..solver.particles import Particles
-from .tvf_equations import TVFConstants, evaluate
+
+if TYPE_CHECKING:
+    from .tvf_equations import TVFConstants
+
+# The compiled stepping (tvf_equations: evaluate and kick-drift-kick around it) is imported
+# when a run starts, not with this module: writing an initial layout needs only the facts
+# and limits below, and importing Numba cost each of those jobs 0.3-0.5 s (measured).
 
 NAME = "tvf"
 PARAMS = TVFParams
@@ -38,7 +32,7 @@ HISTORY = ("time", "kinetic_energy", "max_speed", "rho_min", "rho_max", "min_dis
 SNAPSHOT_FIELDS = ("x", "v", "rho", "p", "transport_velocity")
 WALLS = "lattice"  # four layers of dummy particles on the continued lattice (cavity.walls)
 WALL_LAYERS = 4
-KERNEL_SUPPORT = QUINTIC_SUPPORT
+KERNEL_SUPPORT = 3.0  # in units of h: the quintic's (solver.kernels.QUINTIC_SUPPORT; tested)
 
 
 def _h(params: TVFParams, n: int) -> float:
@@ -68,6 +62,8 @@ def resolved_steps(params: TVFParams, n: int) -> int:
 
 def constants(state: Particles, params: TVFParams) -> TVFConstants:
     """The compiled loop's constants at this resolution (scalars cast: one specialisation)."""
+    from .tvf_equations import TVFConstants
+
     n = round(math.sqrt(state.n_fluid))
     c0 = params.c0(n)
     return TVFConstants(
@@ -77,104 +73,12 @@ def constants(state: Particles, params: TVFParams) -> TVFConstants:
         float(WALL_LAYERS * state.spacing))
 
 
-# The two checks that stop at the first bad particle are functions of their own: written as
-# loops with a `break` inside advance, whose rows and pairs (nine arrays) stay live across
-# them, Numba increfed and decrefed those arrays on every particle of the loop; that cost
-# 14 % of a tvf step at 80^2 (measured).
-@njit(cache=True)
-def check_positions(x, nf, lo, hi) -> tuple[int, int]:
-    """(fail code, first bad fluid particle) for non-finite positions or positions outside
-    [lo, hi]^2 [m]; (FAIL_NONE, -1) when all are good."""
-    for i in range(nf):
-        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])):
-            return FAIL_NONFINITE, i
-        if x[i, 0] < lo or x[i, 0] > hi or x[i, 1] < lo or x[i, 1] > hi:
-            return FAIL_LEFT, i
-    return FAIL_NONE, -1
-
-
-@njit(cache=True)
-def kick_and_check(u, a, half, nf) -> tuple[int, int]:
-    """u <- u + half a for the fluid (half = dt/2 [s]), stopping at the first non-finite
-    velocity: (fail code, particle), (FAIL_NONE, -1) when all are finite."""
-    for i in range(nf):
-        u[i, 0] += half * a[i, 0]
-        u[i, 1] += half * a[i, 1]
-        if not (math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])):
-            return FAIL_NONFINITE, i
-    return FAIL_NONE, -1
-
-
-@njit(cache=True)
-def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs, vol, dmin,
-            u_ghost, stress):
-    """Advance nsteps of kick-drift-kick in place (x, u, ut, rho, p; walls fixed); returns
-    (steps done, fail code, failing particle, rows, pairs). ``first``: evaluate at the initial
-    positions before step 1. Positions and velocities of a failing step are not kept."""
-    nf = k_.n_fluid
-    dt = k_.dt
-    half = 0.5 * dt
-    lo = -k_.outer
-    hi = k_.length + k_.outer
-    if first:
-        rows, pairs, _ = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
-                                  stress, a, ab)
-    x_keep = x[:nf].copy()
-    u_keep = u[:nf].copy()
-    ut_keep = ut[:nf].copy()
-    for s in range(nsteps):
-        for i in range(nf):
-            # the state before the step, kept in the loop that overwrites it (1 % of a step
-            # against separate slice copies)
-            x_keep[i, 0] = x[i, 0]
-            x_keep[i, 1] = x[i, 1]
-            u_keep[i, 0] = u[i, 0]
-            u_keep[i, 1] = u[i, 1]
-            ut_keep[i, 0] = ut[i, 0]
-            ut_keep[i, 1] = ut[i, 1]
-            u[i, 0] += half * a[i, 0]  # 1. kick
-            u[i, 1] += half * a[i, 1]
-            ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
-            ut[i, 1] = u[i, 1] + half * ab[i, 1]
-            x[i, 0] += dt * ut[i, 0]  # 3. drift
-            x[i, 1] += dt * ut[i, 1]
-        d = math.inf
-        code, bad = check_positions(x, nf, lo, hi)
-        if code == FAIL_NONE:
-            rows, pairs, d = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
-                                      stress, a, ab)  # 4.
-            code, bad = kick_and_check(u, a, half, nf)  # 5.
-        if code != FAIL_NONE:
-            x[:nf] = x_keep
-            u[:nf] = u_keep
-            ut[:nf] = ut_keep
-            return s, code, bad, rows, pairs
-        ke = 0.0
-        vmax = 0.0
-        rmin = math.inf
-        rmax = -math.inf
-        inside_walls = 0
-        for i in range(nf):
-            sp2 = u[i, 0] ** 2 + u[i, 1] ** 2
-            ke += 0.5 * mass[i] * sp2
-            vmax = max(vmax, math.sqrt(sp2))
-            rmin = min(rmin, rho[i])
-            rmax = max(rmax, rho[i])
-            if x[i, 0] < 0.0 or x[i, 0] > k_.length or x[i, 1] < 0.0 or x[i, 1] > k_.length:
-                inside_walls += 1
-        hist[s, H_KE] = ke
-        hist[s, H_VMAX] = vmax
-        hist[s, H_RHO_MIN] = rmin
-        hist[s, H_RHO_MAX] = rmax
-        hist[s, H_DMIN] = d
-        hist[s, H_IN_WALLS] = inside_walls
-    return nsteps, FAIL_NONE, -1, rows, pairs
-
-
 class Stepper:
     """The state of one `tvf` run between chunks of steps (particles in the loop's order)."""
 
     def __init__(self, state: Particles, params: TVFParams) -> None:
+        from ..solver.neighbours import new_pair_rows, new_verlet_rows
+
         n = state.n_total
         self.state = state
         self.k = constants(state, params)
@@ -190,6 +94,8 @@ class Stepper:
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:
         """Run nsteps (evaluating the start first when ``first``); (done, fail code, particle)."""
+        from .tvf_equations import advance
+
         s = self.state
         done, code, bad, self.rows, self.pairs = advance(
             self.k, s.x, s.v, self.ut, s.rho, s.p, s.mass, self.a, self.ab, bool(first),

@@ -5,7 +5,8 @@ Gather loops throughout (results independent of the thread count). One evaluatio
 -> pass 1 over all particles (pairs with 0 < r < 3h and their quintic W, grad W stored once;
 number density, volume, fluid rho and p) -> pass 2 over walls (Shepard pressure, inverse-EOS
 density, ghost velocity) -> the artificial stress of each fluid particle -> pass 3 over fluid
-(momentum and background-pressure accelerations).
+(momentum and background-pressure accelerations). ``advance`` is kick-drift-kick around
+``evaluate`` (its five stages are set out in schemes/tvf.py).
 """
 
 from __future__ import annotations
@@ -16,6 +17,17 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from ..records import (
+    FAIL_LEFT,
+    FAIL_NONE,
+    FAIL_NONFINITE,
+    H_DMIN,
+    H_IN_WALLS,
+    H_KE,
+    H_RHO_MAX,
+    H_RHO_MIN,
+    H_VMAX,
+)
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
@@ -287,3 +299,99 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
     stress_pass(k_.n_fluid, rho, u, ut, stress)
     acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, width, f, a, ab)
     return rows, pairs, dmin[:k_.n_fluid].min()
+
+
+# --- the time stepping around evaluate (compiled with it) ---------------------------
+
+# The two checks that stop at the first bad particle are functions of their own: written as
+# loops with a `break` inside advance, whose rows and pairs (nine arrays) stay live across
+# them, Numba increfed and decrefed those arrays on every particle of the loop; that cost
+# 14 % of a tvf step at 80^2 (measured).
+@njit(cache=True)
+def check_positions(x, nf, lo, hi) -> tuple[int, int]:
+    """(fail code, first bad fluid particle) for non-finite positions or positions outside
+    [lo, hi]^2 [m]; (FAIL_NONE, -1) when all are good."""
+    for i in range(nf):
+        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])):
+            return FAIL_NONFINITE, i
+        if x[i, 0] < lo or x[i, 0] > hi or x[i, 1] < lo or x[i, 1] > hi:
+            return FAIL_LEFT, i
+    return FAIL_NONE, -1
+
+
+@njit(cache=True)
+def kick_and_check(u, a, half, nf) -> tuple[int, int]:
+    """u <- u + half a for the fluid (half = dt/2 [s]), stopping at the first non-finite
+    velocity: (fail code, particle), (FAIL_NONE, -1) when all are finite."""
+    for i in range(nf):
+        u[i, 0] += half * a[i, 0]
+        u[i, 1] += half * a[i, 1]
+        if not (math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])):
+            return FAIL_NONFINITE, i
+    return FAIL_NONE, -1
+
+
+@njit(cache=True)
+def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs, vol, dmin,
+            u_ghost, stress):
+    """Advance nsteps of kick-drift-kick in place (x, u, ut, rho, p; walls fixed); returns
+    (steps done, fail code, failing particle, rows, pairs). ``first``: evaluate at the initial
+    positions before step 1. Positions and velocities of a failing step are not kept."""
+    nf = k_.n_fluid
+    dt = k_.dt
+    half = 0.5 * dt
+    lo = -k_.outer
+    hi = k_.length + k_.outer
+    if first:
+        rows, pairs, _ = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
+                                  stress, a, ab)
+    x_keep = x[:nf].copy()
+    u_keep = u[:nf].copy()
+    ut_keep = ut[:nf].copy()
+    for s in range(nsteps):
+        for i in range(nf):
+            # the state before the step, kept in the loop that overwrites it (1 % of a step
+            # against separate slice copies)
+            x_keep[i, 0] = x[i, 0]
+            x_keep[i, 1] = x[i, 1]
+            u_keep[i, 0] = u[i, 0]
+            u_keep[i, 1] = u[i, 1]
+            ut_keep[i, 0] = ut[i, 0]
+            ut_keep[i, 1] = ut[i, 1]
+            u[i, 0] += half * a[i, 0]  # 1. kick
+            u[i, 1] += half * a[i, 1]
+            ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
+            ut[i, 1] = u[i, 1] + half * ab[i, 1]
+            x[i, 0] += dt * ut[i, 0]  # 3. drift
+            x[i, 1] += dt * ut[i, 1]
+        d = math.inf
+        code, bad = check_positions(x, nf, lo, hi)
+        if code == FAIL_NONE:
+            rows, pairs, d = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
+                                      stress, a, ab)  # 4.
+            code, bad = kick_and_check(u, a, half, nf)  # 5.
+        if code != FAIL_NONE:
+            x[:nf] = x_keep
+            u[:nf] = u_keep
+            ut[:nf] = ut_keep
+            return s, code, bad, rows, pairs
+        ke = 0.0
+        vmax = 0.0
+        rmin = math.inf
+        rmax = -math.inf
+        inside_walls = 0
+        for i in range(nf):
+            sp2 = u[i, 0] ** 2 + u[i, 1] ** 2
+            ke += 0.5 * mass[i] * sp2
+            vmax = max(vmax, math.sqrt(sp2))
+            rmin = min(rmin, rho[i])
+            rmax = max(rmax, rho[i])
+            if x[i, 0] < 0.0 or x[i, 0] > k_.length or x[i, 1] < 0.0 or x[i, 1] > k_.length:
+                inside_walls += 1
+        hist[s, H_KE] = ke
+        hist[s, H_VMAX] = vmax
+        hist[s, H_RHO_MIN] = rmin
+        hist[s, H_RHO_MAX] = rmax
+        hist[s, H_DMIN] = d
+        hist[s, H_IN_WALLS] = inside_walls
+    return nsteps, FAIL_NONE, -1, rows, pairs
