@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphcore.solver.neighbours import bin_particles
+from sphcore.solver.row_blocks import ROW_BLOCK, block_end, entry, n_blocks
 
 RHO0 = 1.0
 SOUND = 10.0  # [m/s]
@@ -139,7 +140,6 @@ def compiled(fastmath: bool):
 # --- the tuned form: Verlet rows and blocked row loops, as the solver's passes --------------
 
 SKIN = 0.15  # Verlet skin [h], as the solver's schemes
-BLOCK = 64  # particles per block (solver.row_blocks.ROW_BLOCK)
 
 
 def _periodic_rows(x, box, radius, ncell):
@@ -190,7 +190,7 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
     sigma = 10.0 / (7.0 * math.pi * h * h)
     c2 = SOUND * SOUND
     inv_box = 1.0 / box
-    for b in prange((n + BLOCK - 1) // BLOCK):
+    for b in prange(n_blocks(n)):
         dxs = np.empty(width)
         dys = np.empty(width)
         dvx = np.empty(width)
@@ -199,15 +199,15 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
         tr = np.empty(width)
         tx = np.empty(width)
         ty = np.empty(width)
-        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
-            o = np.uint64(start[i])
+        for i in range(b * ROW_BLOCK, block_end(b, n)):
+            o = start[i]
             m = ncand[i]
             xi = x[i, 0]
             yi = x[i, 1]
             vxi = v[i, 0]
             vyi = v[i, 1]
             for k in range(m):
-                j = cand[o + np.uint64(k)]
+                j = cand[entry(o, k)]
                 dxs[k] = xi - x[j, 0]
                 dys[k] = yi - x[j, 1]
                 dvx[k] = vxi - v[j, 0]

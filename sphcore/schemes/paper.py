@@ -75,9 +75,10 @@ class Stepper:
 
     def __init__(self, state: Particles, params: SchemeParams) -> None:
         from ..solver.neighbours import new_pair_rows, new_verlet_rows
-        from .paper_equations import new_scratch
+        from .paper_equations import advance, new_scratch
 
         n = state.n_total
+        self._advance = advance  # the compiled leapfrog, imported with the run (see above)
         self.state = state
         self.k = constants(state, params)
         self.a = np.zeros((n, 2))
@@ -90,10 +91,8 @@ class Stepper:
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:
         """Run nsteps (the first one being step 1 when ``first``); (done, fail code, particle)."""
-        from .paper_equations import advance
-
         s = self.state
-        done, code, bad, self.rows, self.pairs = advance(
+        done, code, bad, self.rows, self.pairs = self._advance(
             self.k, s.x, s.v, s.rho, s.p, s.e, s.mass, self.a, self.av, self.de, self.eps,
             bool(first), int(nsteps), hist, self.rows, self.pairs, self.scratch)
         return done, code, bad

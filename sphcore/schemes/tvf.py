@@ -78,8 +78,10 @@ class Stepper:
 
     def __init__(self, state: Particles, params: TVFParams) -> None:
         from ..solver.neighbours import new_pair_rows, new_verlet_rows
+        from .tvf_equations import advance
 
         n = state.n_total
+        self._advance = advance  # the compiled kick-drift-kick, imported with the run (see above)
         self.state = state
         self.k = constants(state, params)
         self.ut = state.v.copy()  # u~ = u = 0 for the fluid; walls keep their velocity
@@ -94,10 +96,8 @@ class Stepper:
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:
         """Run nsteps (evaluating the start first when ``first``); (done, fail code, particle)."""
-        from .tvf_equations import advance
-
         s = self.state
-        done, code, bad, self.rows, self.pairs = advance(
+        done, code, bad, self.rows, self.pairs = self._advance(
             self.k, s.x, s.v, self.ut, s.rho, s.p, s.mass, self.a, self.ab, bool(first),
             int(nsteps), hist, self.rows, self.pairs, self.vol, self.dmin, self.u_ghost,
             self.stress)
