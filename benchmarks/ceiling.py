@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphcore.solver.neighbours import bin_particles
-from sphcore.solver.row_blocks import ROW_BLOCK, block_end, entry, n_blocks
+from sphcore.solver.row_blocks import ROW_BLOCK, block_end, entry, gather_separations, n_blocks
 
 RHO0 = 1.0
 SOUND = 10.0  # [m/s]
@@ -202,14 +202,11 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             o = start[i]
             m = ncand[i]
-            xi = x[i, 0]
-            yi = x[i, 1]
             vxi = v[i, 0]
             vyi = v[i, 1]
+            gather_separations(x, cand, o, i, m, dxs, dys)
             for k in range(m):
                 j = cand[entry(o, k)]
-                dxs[k] = xi - x[j, 0]
-                dys[k] = yi - x[j, 1]
                 dvx[k] = vxi - v[j, 0]
                 dvy[k] = vyi - v[j, 1]
                 rj[k] = rho[j]
