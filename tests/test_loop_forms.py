@@ -1,5 +1,7 @@
 """The tvf acceleration pass has two loop forms, chosen by the CPU Numba compiles for
-(solver.row_blocks): both must give the same bits, whichever this machine compiles."""
+(solver.row_blocks: the pair terms then their sums where gathers vectorise, the divisions
+then the other terms elsewhere): both must give the same bits, whichever this machine
+compiles."""
 
 from __future__ import annotations
 
@@ -86,3 +88,18 @@ def test_the_two_loop_form_vectorises_with_gathers_for_avx512(tmp_path) -> None:
     out = subprocess.run([sys.executable, "-c", GATHER_PROBE], env=env, capture_output=True,
                          text=True, check=True)
     assert int(out.stdout.split()[-1]) >= 4
+
+
+DIVISION_PROBE = GATHER_PROBE.replace("assert row_blocks.TWO_LOOP_SUMS",
+                                      "assert not row_blocks.TWO_LOOP_SUMS").replace(
+    '"vgather"', r'"vdivpd\s+%ymm"')
+
+
+def test_the_division_form_vectorises_its_divisions_for_avx2(tmp_path) -> None:
+    """Compiled (not run) for an AVX2 CPU without fast gathers (Zen 2), the pass runs each
+    pair's three divisions in a loop of their own that LLVM vectorises: packed divisions,
+    four pairs at a time, the reason for that form (the one-loop form had none)."""
+    env = {**os.environ, "NUMBA_CPU_NAME": "znver2", "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", DIVISION_PROBE], env=env, capture_output=True,
+                         text=True, check=True)
+    assert int(out.stdout.split()[-1]) >= 3

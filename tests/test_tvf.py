@@ -155,10 +155,11 @@ def test_kick_drift_kick_matches_the_transcription() -> None:
 
 
 def test_acceleration_sums_are_those_of_the_one_loop_form() -> None:
-    """The acceleration pass sums each row's pair terms in a loop of their own (a wall pair's
-    stress term there is +0.0). Bit for bit, that is the one-loop form: for each j in
-    ascending order, pressure, background, then viscosity (fluid j) or no slip (wall j),
-    then the artificial stress (fluid j), each term one rounding as written in TVF.md."""
+    """The acceleration pass splits each row into loops (terms then sums, or the divisions
+    then the rest: solver.row_blocks; a wall pair's stress term is +0.0). Bit for bit, its
+    sums are those of one plain loop: for each j in ascending order, pressure, background,
+    then viscosity (fluid j) or no slip (wall j), then the artificial stress (fluid j), each
+    term as written in TVF.md."""
     n = 8
     params, parts, u, ut = disordered(n)
     nf = parts.n_fluid

@@ -12,14 +12,16 @@ arrays) kept the compiler from vectorising the loops that write them (the paper 
 ran 1.14x and the split tvf acceleration pass 1.3x faster without the tuple, measured).
 
 The tvf acceleration pass, whose pair terms gather a dozen values per neighbour, takes one of
-two forms with the same bits (tests/test_loop_forms.py): the terms into contiguous scratch and
-then the sums (two loops), or the terms summed as they are made (one loop). Which is faster
-depends on the CPU Numba compiles for: LLVM vectorises the first of the two loops with gather
-instructions only where gathers are fast (AVX-512); elsewhere the scratch is only extra stores
-and loads. Measured at 80^2: on an AVX-512 core the two loops ran 1.17-1.19x faster, on an AMD
-EPYC (Zen 1, AVX2, where LLVM emits no gathers) the one loop ran 1.14x faster. Numba keys its
-cache on the CPU, so each machine compiles the form chosen for it. (The paper strain pass,
-three terms per pair, runs as fast in either form there and keeps the two loops.)
+two forms with the same bits (tests/test_loop_forms.py). Where LLVM vectorises loops that
+gather (AVX-512; it emits gather instructions only where they are fast), the terms go into
+contiguous scratch and are summed in a second loop: on an AVX-512 core 1.17-1.19x faster than
+summing them as they are made. Elsewhere a loop that gathers stays scalar, and the scratch
+of all eight terms is only extra stores and loads (one loop ran 1.14x faster on Zen 1).
+There the pass gathers only the inputs of each pair's three divisions (x_ij, V_j, rho_j,
+p_j), runs the divisions in a loop of their own, which vectorises, and then makes and sums the
+other terms: on Zen 2, 1.13-1.18x faster than one loop. Numba keys its cache on the CPU, so
+each machine compiles the form chosen for it. (The paper strain pass, three terms per pair,
+runs as fast in either form there and keeps the two loops.)
 
 The density passes also keep each fluid particle's nearest fluid neighbour. Written as
 ``min(near, r if counts else inf)``, that minimum compiled to two branches per candidate, and
