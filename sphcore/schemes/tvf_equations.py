@@ -250,18 +250,11 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
         c6 = np.empty(width)
         c7 = np.empty(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
-            xi = x[i, 0]
-            yi = x[i, 1]
-            vi = vol[i]
-            ri = rho[i]
-            pi = p[i]
+            xi, yi, vi, ri, pi = x[i, 0], x[i, 1], vol[i], rho[i], p[i]
             own = (u[i, 0], u[i, 1], stress[i, 0], stress[i, 1], stress[i, 2], stress[i, 3])
             m = cnt[i]
             o = start[i]
-            ax = 0.0
-            ay = 0.0
-            bx = 0.0
-            by = 0.0
+            ax = ay = bx = by = 0.0
             if TWO_LOOP_SUMS:
                 for k in range(m):
                     j = nbr[entry(o, k)]
@@ -280,8 +273,7 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
                     ax += c6[k]
                     ay += c7[k]
             else:
-                # scalar gathers of x_ij, V_j, rho_j, p_j; then the divisions, four pairs
-                # at a time (Zen 2: 1.13x faster on the pass than one loop, measured)
+                # gather the divisions' inputs, then divide four pairs at a time (row_blocks)
                 for k in range(m):
                     j = nbr[entry(o, k)]
                     c0[k] = xi - x[j, 0]
