@@ -33,7 +33,15 @@ import numpy as np
 from numba import njit, prange
 
 from sphcore.solver.neighbours import bin_particles
-from sphcore.solver.row_blocks import ROW_BLOCK, block_end, entry, gather_separations, n_blocks
+from sphcore.solver.row_blocks import (
+    LANES,
+    ROW_BLOCK,
+    block_end,
+    entry,
+    gather_separations,
+    n_blocks,
+    padded,
+)
 
 RHO0 = 1.0
 SOUND = 10.0  # [m/s]
@@ -184,21 +192,22 @@ def _periodic_rows(x, box, radius, ncell):
 def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
     """d rho/dt and dv/dt from the candidate rows, one row at a time in three loops: gather
     the candidates' x, v, rho into contiguous scratch; the pair terms in a loop of pure
-    arithmetic (vectorised; a candidate beyond 2h gives exactly 0); the sums in row order."""
+    arithmetic (vectorised, run to whole vectors: row_blocks.padded; a candidate beyond 2h
+    gives exactly 0); the sums in row order."""
     n = x.shape[0]
     radius = 2.0 * h
     sigma = 10.0 / (7.0 * math.pi * h * h)
     c2 = SOUND * SOUND
     inv_box = 1.0 / box
     for b in prange(n_blocks(n)):
-        dxs = np.empty(width)
-        dys = np.empty(width)
-        dvx = np.empty(width)
-        dvy = np.empty(width)
-        rj = np.empty(width)
-        tr = np.empty(width)
-        tx = np.empty(width)
-        ty = np.empty(width)
+        dxs = np.zeros(width + LANES)
+        dys = np.zeros(width + LANES)
+        dvx = np.zeros(width + LANES)
+        dvy = np.zeros(width + LANES)
+        rj = np.ones(width + LANES)
+        tr = np.empty(width + LANES)
+        tx = np.empty(width + LANES)
+        ty = np.empty(width + LANES)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             o = start[i]
             m = ncand[i]
@@ -212,7 +221,7 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
                 rj[k] = rho[j]
             pri = c2 * (rho[i] - RHO0) / (rho[i] * rho[i])
             rhoi = rho[i]
-            for k in range(m):
+            for k in range(padded(m)):
                 dx = dxs[k] - box * np.round(dxs[k] * inv_box)
                 dy = dys[k] - box * np.round(dys[k] * inv_box)
                 r2 = dx * dx + dy * dy

@@ -34,6 +34,7 @@ from ..records import (
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
+    LANES,
     ROW_BLOCK,
     block_end,
     counted_distance,
@@ -125,11 +126,11 @@ def summation_density(x, cand, ncand, start, width, h, n_fluid, mass, vol_old, s
     w0 = cubic_w(0.0, h)
     n = x.shape[0]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(width)
-        dys = np.empty(width)
-        rs = np.empty(width)
-        ws = np.empty(width)
-        fs = np.empty(width)
+        dxs = np.zeros(width + LANES)
+        dys = np.zeros(width + LANES)
+        rs = np.empty(width + LANES)
+        ws = np.empty(width + LANES)
+        fs = np.empty(width + LANES)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             o = start[i]

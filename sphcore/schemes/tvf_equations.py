@@ -31,6 +31,7 @@ from ..records import (
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
+    LANES,
     ROW_BLOCK,
     TWO_LOOP_SUMS,
     block_end,
@@ -39,6 +40,7 @@ from ..solver.row_blocks import (
     kernel_row,
     n_blocks,
     nearest_or_inf,
+    padded,
 )
 
 SKIN = 0.15  # Verlet skin in units of h
@@ -118,11 +120,11 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
     w0 = quintic_w(0.0, h)
     n = x.shape[0]
     for b in prange(n_blocks(n)):
-        dxs = np.empty(width)
-        dys = np.empty(width)
-        rs = np.empty(width)
-        ws = np.empty(width)
-        fs = np.empty(width)
+        dxs = np.zeros(width + LANES)
+        dys = np.zeros(width + LANES)
+        rs = np.empty(width + LANES)
+        ws = np.empty(width + LANES)
+        fs = np.empty(width + LANES)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             o = start[i]
@@ -141,9 +143,8 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
                 r = rs[c]
                 wij = ws[c]
                 total += wij
-                # branch-free (& rather than the short-circuit `and`, 10 % of the pass):
-                # always write, advance only for a real pair; the minimum takes a penalty
-                # rather than a ternary (solver.row_blocks)
+                # branch-free (& not the short-circuit `and`: 10 % of the pass): always write,
+                # advance only for a pair; a penalty in the minimum, not a ternary (row_blocks)
                 keep = (0.0 < r) & (r < radius)
                 near = min(near, counted_distance(r, (j < n_fluid) & keep))
                 q = entry(o, k)
@@ -241,14 +242,14 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
     n_fluid = k_.n_fluid
     eps_h2 = k_.viscous_eps * k_.h * k_.h
     for b in prange(n_blocks(n_fluid)):
-        c0 = np.empty(width)
-        c1 = np.empty(width)
-        c2 = np.empty(width)
-        c3 = np.empty(width)
-        c4 = np.empty(width)
-        c5 = np.empty(width)
-        c6 = np.empty(width)
-        c7 = np.empty(width)
+        c0 = np.zeros(width + LANES)
+        c1 = np.zeros(width + LANES)
+        c2 = np.zeros(width + LANES)
+        c3 = np.zeros(width + LANES)
+        c4 = np.zeros(width + LANES)
+        c5 = np.empty(width + LANES)
+        c6 = np.empty(width + LANES)
+        c7 = np.empty(width + LANES)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             xi, yi, vi, ri, pi = x[i, 0], x[i, 1], vol[i], rho[i], p[i]
             own = (u[i, 0], u[i, 1], stress[i, 0], stress[i, 1], stress[i, 2], stress[i, 3])
@@ -273,7 +274,7 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
                     ax += c6[k]
                     ay += c7[k]
             else:
-                # gather the divisions' inputs, then divide four pairs at a time (row_blocks)
+                # gather the divisions' inputs, then divide LANES pairs at a time (row_blocks)
                 for k in range(m):
                     j = nbr[entry(o, k)]
                     c0[k] = xi - x[j, 0]
@@ -281,7 +282,7 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
                     c2[k] = vol[j]
                     c3[k] = rho[j]
                     c4[k] = p[j]
-                for k in range(m):
+                for k in range(padded(m)):
                     c0[k], c1[k], c2[k], c3[k], c4[k] = pair_factors(
                         k_, eps_h2, vi, ri, pi, c0[k], c1[k], f[entry(o, k)], c2[k], c3[k],
                         c4[k])
@@ -325,10 +326,9 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
 
 # --- the time stepping around evaluate (compiled with it) ---------------------------
 
-# The two checks that stop at the first bad particle are functions of their own: written as
-# loops with a `break` inside advance, whose rows and pairs (nine arrays) stay live across
-# them, Numba increfed and decrefed those arrays on every particle of the loop; that cost
-# 14 % of a tvf step at 80^2 (measured).
+# The two checks that stop at the first bad particle are functions of their own: as loops with
+# a `break` inside advance, where rows and pairs (nine arrays) stay live, Numba increfed and
+# decrefed those arrays on every particle of the loop: 14 % of a tvf step at 80^2 (measured).
 @njit(cache=True)
 def check_positions(x, nf, lo, hi) -> tuple[int, int]:
     """(fail code, first bad fluid particle) for non-finite positions or positions outside

@@ -29,7 +29,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from .row_blocks import ROW_BLOCK, block_end, entry, n_blocks
+from .row_blocks import LANES, ROW_BLOCK, block_end, entry, n_blocks
 
 
 @njit(cache=True)
@@ -169,9 +169,11 @@ def new_verlet_rows(n: int, width: int) -> VerletRows:
 
 @njit(cache=True)
 def new_pair_rows(n: int, size: int) -> PairRows:
-    """Pair rows for n particles in ``size`` slots (at least the candidate rows' size)."""
-    return PairRows(np.empty(size, INDEX), np.zeros(n, np.int64), np.empty(size),
-                    np.empty(size))
+    """Pair rows for n particles in ``size`` slots (at least the candidate rows' size). W and F
+    start at zero: a padded loop (solver.row_blocks.padded) reads up to LANES - 1 slots past
+    a row's pairs, and those are then finite whatever was written before."""
+    return PairRows(np.empty(size, INDEX), np.zeros(n, np.int64), np.zeros(size),
+                    np.zeros(size))
 
 
 @njit(cache=True, inline="always")
@@ -199,7 +201,7 @@ def _back_to_back(rows: VerletRows) -> VerletRows:
     for i in range(n):
         start[i + 1] = start[i] + ncand[i]
     cand = rows.cand
-    if start[n] > cand.shape[0]:
+    if start[n] + LANES > cand.shape[0]:  # LANES slots to spare for the padded loops
         cand = np.empty(start[n] + start[n] // 8 + 64, INDEX)
     _pack_rows(rows.grid, ncand, start, cand)
     return VerletRows(cand, ncand, start, rows.xref, rows.grid, rows.dist)

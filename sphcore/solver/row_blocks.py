@@ -41,6 +41,11 @@ from numba import njit
 
 ROW_BLOCK = 64  # particles per block of a blocked pass
 
+# Doubles per vector in the loops LLVM vectorises here: it compiles them 256 bits wide on every
+# x86 CPU, AVX-512 ones included (tests/test_loop_forms.py). A scratch array of a blocked pass
+# holds a row's width + LANES entries.
+LANES = 4
+
 # Added to a distance that must not count toward a row's nearest neighbour [m]: larger than
 # any distance that counts, and finite, so that 0 * UNCOUNTED is 0.0.
 UNCOUNTED = 1e300
@@ -81,6 +86,14 @@ def block_end(b: int, n: int) -> int:
 
 
 @njit(cache=True, inline="always")
+def padded(m: int) -> int:
+    """m entries rounded up to whole vectors: a loop of pure arithmetic over contiguous
+    scratch run to this length has no scalar remainder, whose length varies from row to row
+    (see above). The extra lanes compute on values no later loop reads."""
+    return (m + LANES - 1) // LANES * LANES
+
+
+@njit(cache=True, inline="always")
 def entry(o: int, k: int) -> int:
     """Entry k of the row that starts at entry o of the back-to-back rows (solver.neighbours),
     as an unsigned index: Numba indexes with it directly, where the signed o + k, an offset
@@ -106,9 +119,10 @@ def kernel_row(x, cand, o, i, m, pair, radius, inv_h, sigma, dxs, dys, rs, ws, f
     """Particle i's m candidates (its row from entry o of cand): separations dxs, dys [m],
     distances rs [m] and the kernel pair values ws = W, fs = F (grad_i W = F x_ij) from
     ``pair(r, radius, inv_h, sigma)``, the scheme's kernel; the loop after the gather is the
-    vectorised one."""
+    vectorised one, run to padded(m) entries over the lanes past m as they are (an earlier
+    row's separations, or the zeros the scratch was allocated with: finite, never read)."""
     gather_separations(x, cand, o, i, m, dxs, dys)
-    for c in range(m):
+    for c in range(padded(m)):
         r = math.sqrt(dxs[c] * dxs[c] + dys[c] * dys[c])
         rs[c] = r
         ws[c], fs[c] = pair(r, radius, inv_h, sigma)
