@@ -11,6 +11,13 @@ statement of its own in the pass: arrays unpacked from a tuple (a helper returni
 arrays) kept the compiler from vectorising the loops that write them (the paper density pass
 ran 1.14x and the split tvf acceleration pass 1.3x faster without the tuple, measured).
 
+LLVM compiles such a loop four doubles wide (LANES) with a scalar remainder of m mod 4 entries,
+and where the row lengths vary (random layouts: 8 to 19 candidates) the remainder's length
+mispredicts: the paper density pass took 869-916 us on random rows against 668-721 on the
+lattice's, whose 12 candidates leave none. The loops of pure arithmetic therefore run to
+``padded(m)``, whole vectors, over scratch lanes no later loop reads: the same bits, and the
+random pass costs per candidate what the lattice's does (732 us, measured).
+
 The tvf acceleration pass, whose pair terms gather a dozen values per neighbour, takes one of
 two forms with the same bits (tests/test_loop_forms.py). Where LLVM vectorises loops that
 gather (AVX-512; it emits gather instructions only where they are fast), the terms go into
