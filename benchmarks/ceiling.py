@@ -200,6 +200,8 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
     c2 = SOUND * SOUND
     inv_box = 1.0 / box
     for b in prange(n_blocks(n)):
+        # the lanes past a row (row_blocks.padded) compute on earlier rows' values or on
+        # these: zero separations and velocities, densities of one (no division by zero)
         dxs = np.zeros(width + LANES)
         dys = np.zeros(width + LANES)
         dvx = np.zeros(width + LANES)

@@ -22,8 +22,9 @@ The tvf acceleration pass, whose pair terms gather a dozen values per neighbour,
 two forms with the same bits (tests/test_loop_forms.py). Where LLVM vectorises loops that
 gather (AVX-512; it emits gather instructions only where they are fast), the terms go into
 contiguous scratch and are summed in a second loop: on an AVX-512 core 1.17-1.19x faster than
-summing them as they are made. Elsewhere a loop that gathers stays scalar, and the scratch
-of all eight terms is only extra stores and loads (one loop ran 1.14x faster on Zen 1).
+summing them as they are made. Elsewhere LLVM builds a gathering loop's vectors one element
+at a time, if at all, and the scratch of all eight terms is only extra stores and loads (one
+loop ran 1.14x faster on Zen 1).
 There the pass gathers only the inputs of each pair's three divisions (x_ij, V_j, rho_j,
 p_j), runs the divisions in a loop of their own, which vectorises, and then makes and sums the
 other terms: on Zen 2, 1.13-1.18x faster than one loop. Numba keys its cache on the CPU, so
