@@ -201,7 +201,7 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
     inv_box = 1.0 / box
     for b in prange(n_blocks(n)):
         # the lanes past a row (row_blocks.padded) compute on earlier rows' values or on
-        # these: zero separations and velocities, densities of one (no division by zero)
+        # these (zero separations and velocities, densities of one); none is read after
         dxs = np.zeros(width + LANES)
         dys = np.zeros(width + LANES)
         dvx = np.zeros(width + LANES)
