@@ -12,6 +12,7 @@ from sphcore.params import CaseSpec, SchemeParams, TVFParams
 from sphcore.records import FAIL_NONE, HISTORY_FIELDS
 from sphcore.schemes import get_scheme
 from sphcore.solver.neighbours import INDEX, find_neighbours_into, new_verlet_rows
+from sphcore.solver.row_blocks import LANES
 
 
 def distances(x: np.ndarray) -> np.ndarray:
@@ -168,7 +169,8 @@ def test_rows_are_rebuilt_exactly_when_the_two_largest_displacements_reach_the_s
     """Step by step through a violent tvf random start (20^2): after every evaluation the rows
     hold every pair within the support (brute force), and they were rebuilt at that evaluation
     exactly when the two largest fluid displacements since the previous build summed to at
-    least the skin (0.15h): never later (pairs would be missed), never earlier (wasted work)."""
+    least the skin (0.15h): never later (pairs would be missed), never earlier (wasted work);
+    and the rows always keep the slots the padded loops read past the last row."""
     scheme, stepper, parts = _stepper("tvf")
     h = parts.h
     skin = 0.15 * h
@@ -182,6 +184,10 @@ def test_rows_are_rebuilt_exactly_when_the_two_largest_displacements_reach_the_s
         rebuilt = not np.array_equal(stepper.rows.xref[:nf], xref)
         assert rebuilt == (d[-1] + d[-2] >= skin), (d[-1], d[-2], rebuilt)
         rebuilds += rebuilt
+        # the padded loops (row_blocks.padded) read up to LANES - 1 slots past the last row
+        spare = LANES - 1
+        assert stepper.rows.cand.shape[0] >= stepper.rows.start[-1] + spare
+        assert stepper.pairs.f.shape[0] >= stepper.rows.start[-1] + spare
         want = {(i, j) for i, j in brute_pairs(parts.x, 3.0 * h)}
         got = _used_pairs(stepper)
         got_c = off_boundary(got, parts.x, 3.0 * h)
