@@ -34,13 +34,13 @@ from numba import njit, prange
 
 from sphcore.solver.neighbours import bin_particles
 from sphcore.solver.row_blocks import (
-    LANES,
     ROW_BLOCK,
     block_end,
     entry,
     gather_separations,
     n_blocks,
     padded,
+    row_scratch,
 )
 
 RHO0 = 1.0
@@ -201,15 +201,15 @@ def _row_pass(x, v, rho, cand, ncand, start, width, box, h, mass, drho, acc):
     inv_box = 1.0 / box
     for b in prange(n_blocks(n)):
         # the lanes past a row (row_blocks.padded) compute on earlier rows' values or on
-        # these (zero separations and velocities, densities of one); none is read after
-        dxs = np.zeros(width + LANES)
-        dys = np.zeros(width + LANES)
-        dvx = np.zeros(width + LANES)
-        dvy = np.zeros(width + LANES)
-        rj = np.ones(width + LANES)
-        tr = np.empty(width + LANES)
-        tx = np.empty(width + LANES)
-        ty = np.empty(width + LANES)
+        # zeros (a density of zero gives inf or nan there); none is read after
+        dxs = row_scratch(width)
+        dys = row_scratch(width)
+        dvx = row_scratch(width)
+        dvy = row_scratch(width)
+        rj = row_scratch(width)
+        tr = row_scratch(width)
+        tx = row_scratch(width)
+        ty = row_scratch(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             o = start[i]
             m = ncand[i]

@@ -27,7 +27,7 @@ from ..solver.compile_lock import first_compile
 from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
 from ..solver.loop import RunResult
 from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
-from ..solver.row_blocks import LANES, ROW_BLOCK, block_end, kernel_row, n_blocks
+from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 from .case import initial_particles, read_start, result_to_run_data
 
 log = logging.getLogger("sphcore")
@@ -49,11 +49,11 @@ def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
     radius = (2.0 if kernel == 0 else 3.0) * h
     sigma = cubic_sigma(h) if kernel == 0 else quintic_sigma(h)
     for b in prange(n_blocks(n_fluid)):
-        dxs = np.zeros(width + LANES)
-        dys = np.zeros(width + LANES)
-        rs = np.empty(width + LANES)
-        ws = np.empty(width + LANES)
-        fs = np.empty(width + LANES)
+        dxs = row_scratch(width)
+        dys = row_scratch(width)
+        rs = row_scratch(width)
+        ws = row_scratch(width)
+        fs = row_scratch(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             m = ncand[i]
             o = start[i]

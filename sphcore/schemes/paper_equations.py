@@ -34,7 +34,6 @@ from ..records import (
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
-    LANES,
     ROW_BLOCK,
     block_end,
     counted_distance,
@@ -42,6 +41,7 @@ from ..solver.row_blocks import (
     kernel_row,
     n_blocks,
     nearest_or_inf,
+    row_scratch,
 )
 
 SKIN = 0.15  # Verlet skin in units of h: candidates within 2h + skin (solver.neighbours)
@@ -126,11 +126,11 @@ def summation_density(x, cand, ncand, start, width, h, n_fluid, mass, vol_old, s
     w0 = cubic_w(0.0, h)
     n = x.shape[0]
     for b in prange(n_blocks(n)):
-        dxs = np.zeros(width + LANES)
-        dys = np.zeros(width + LANES)
-        rs = np.empty(width + LANES)
-        ws = np.empty(width + LANES)
-        fs = np.empty(width + LANES)
+        dxs = row_scratch(width)
+        dys = row_scratch(width)
+        rs = row_scratch(width)
+        ws = row_scratch(width)
+        fs = row_scratch(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             o = start[i]

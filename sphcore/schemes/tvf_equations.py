@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit, prange
 
 from ..records import (
@@ -31,7 +30,6 @@ from ..records import (
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from ..solver.row_blocks import (
-    LANES,
     ROW_BLOCK,
     TWO_LOOP_SUMS,
     block_end,
@@ -41,6 +39,7 @@ from ..solver.row_blocks import (
     n_blocks,
     nearest_or_inf,
     padded,
+    row_scratch,
 )
 
 SKIN = 0.15  # Verlet skin in units of h
@@ -120,11 +119,11 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
     w0 = quintic_w(0.0, h)
     n = x.shape[0]
     for b in prange(n_blocks(n)):
-        dxs = np.zeros(width + LANES)
-        dys = np.zeros(width + LANES)
-        rs = np.empty(width + LANES)
-        ws = np.empty(width + LANES)
-        fs = np.empty(width + LANES)
+        dxs = row_scratch(width)
+        dys = row_scratch(width)
+        rs = row_scratch(width)
+        ws = row_scratch(width)
+        fs = row_scratch(width)
         for i in range(b * ROW_BLOCK, block_end(b, n)):
             m = ncand[i]
             o = start[i]
@@ -242,14 +241,14 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
     n_fluid = k_.n_fluid
     eps_h2 = k_.viscous_eps * k_.h * k_.h
     for b in prange(n_blocks(n_fluid)):
-        c0 = np.zeros(width + LANES)
-        c1 = np.zeros(width + LANES)
-        c2 = np.zeros(width + LANES)
-        c3 = np.zeros(width + LANES)
-        c4 = np.zeros(width + LANES)
-        c5 = np.empty(width + LANES)
-        c6 = np.empty(width + LANES)
-        c7 = np.empty(width + LANES)
+        c0 = row_scratch(width)
+        c1 = row_scratch(width)
+        c2 = row_scratch(width)
+        c3 = row_scratch(width)
+        c4 = row_scratch(width)
+        c5 = row_scratch(width)
+        c6 = row_scratch(width)
+        c7 = row_scratch(width)
         for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
             xi, yi, vi, ri, pi = x[i, 0], x[i, 1], vol[i], rho[i], p[i]
             own = (u[i, 0], u[i, 1], stress[i, 0], stress[i, 1], stress[i, 2], stress[i, 3])

@@ -7,9 +7,10 @@ per element whatever the vector width, and no sum changes order).
 
 Particles are taken in blocks of ROW_BLOCK so that each block allocates its scratch once; a
 particle's result does not depend on its block or thread. Each scratch array is allocated in a
-statement of its own in the pass: arrays unpacked from a tuple (a helper returning five
-arrays) kept the compiler from vectorising the loops that write them (the paper density pass
-ran 1.14x and the split tvf acceleration pass 1.3x faster without the tuple, measured).
+statement of its own in the pass (``row_scratch``, one array per call): arrays unpacked from a
+tuple (a helper returning five arrays) kept the compiler from vectorising the loops that write
+them (the paper density pass ran 1.14x and the split tvf acceleration pass 1.3x faster without
+the tuple, measured).
 
 LLVM compiles such a loop four doubles wide (LANES) with a scalar remainder of m mod 4 entries,
 and where the row lengths vary (random layouts: 8 to 19 candidates) the remainder's length
@@ -99,6 +100,14 @@ def padded(m: int) -> int:
     scratch run to this length has no scalar remainder, whose length varies from row to row
     (see above). The extra lanes compute on values no later loop reads."""
     return (m + LANES - 1) // LANES * LANES
+
+
+@njit(cache=True, inline="always")
+def row_scratch(width: int) -> np.ndarray:
+    """One scratch array of a blocked pass over rows of at most ``width`` entries: width +
+    LANES zeros, so that the lanes a padded loop runs past a row are in the array and hold
+    finite values (zeros, or an earlier row's)."""
+    return np.zeros(width + LANES)
 
 
 @njit(cache=True, inline="always")
