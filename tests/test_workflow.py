@@ -91,12 +91,17 @@ def test_default_study_plan(tmp_path: Path) -> None:
 
 def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
     """Priorities of a dry run: each run at its resolution n, the relaxation and packing that
-    precede a run (and the layouts they start from) half a step above, everything else 0."""
+    precede a run (and the layouts they start from) half a step above; above every run, the
+    reference solve first, then the closing chain (tables, figures, report), then each run's
+    fields and animation; the fillers (layout quality, strips) 0."""
     res = snakemake(make_workdir(tmp_path), "-n", "all")
-    jobs = re.findall(r"rule (\w+):\n(?:    .*\n)*?    jobid: \d+\n(?:    .*\n)*?"
-                      r"    wildcards: (.*)\n(?:    .*\n)*?    priority: ([\d.]+)",
-                      res.stdout + res.stderr)
-    got = {(rule, wc): float(p) for rule, wc, p in jobs}
+    got = {}
+    for rule, block in re.findall(r"^(?:local)?rule (\w+):\n((?:    .*\n)+)",
+                                  res.stdout + res.stderr, flags=re.M):
+        priority = re.search(r"^    priority: ([\d.]+)$", block, flags=re.M)
+        if priority:  # a dry run prints a job's priority only where it is not 0
+            wildcards = re.search(r"^    wildcards: (.*)$", block, flags=re.M)
+            got[(rule, wildcards.group(1) if wildcards else "")] = float(priority.group(1))
     runs = {wc: p for (rule, wc), p in got.items() if rule == "simulate"}
     assert len(runs) == 28
     for wc, p in runs.items():
@@ -104,7 +109,16 @@ def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
     assert got[("relax", "scheme=tvf, relaxed_case=random_60_relaxed")] == 60.5
     assert got[("pack", "scheme=paper, packed_case=random_60_packed")] == 60.5
     assert got[("initial", "scheme=paper, base=regular_80")] == 80.5
-    assert not any(rule in ("fields", "animate", "report") for rule, _ in got)
+    by_rule = {}
+    for (rule, _), p in got.items():
+        by_rule.setdefault(rule, set()).add(p)
+    top_run = max(runs.values())
+    assert by_rule["reference"] == {1000.0}
+    for rule in ("tables", "figures", "headline_figure", "report"):
+        assert by_rule[rule] == {300.0}, rule
+    assert by_rule["fields"] == {200.0} and by_rule["animate"] == {150.0}
+    assert min(by_rule["animate"]) > top_run + 0.5
+    assert not any(rule in ("layout_quality", "animation_strip") for rule, _ in got)
 
 
 def test_existing_sensitivity_results_become_inputs_of_the_report(tmp_path: Path) -> None:

@@ -25,6 +25,7 @@ rule animate:
     params:
         **ANIMATION,
         code=ANIMATE_HASH,
+    priority: PRIORITY_ANIMATION
     log:
         "logs/animate/{scheme}/{case}.log",
     conda:

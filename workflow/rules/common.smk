@@ -65,6 +65,18 @@ def size_first(name="case", chain=0.0):
     return priority
 
 
+# Priorities of the jobs around the runs, all above every run's (its n): the reference solve
+# first, since every fields job waits for it; each run's fields and animation as soon as the run
+# is done; the tables, figures and report, the study's closing chain, as soon as they can start.
+# Left at 0 (the other jobs' level) the reference ran after every run and alone, with the fields
+# waiting for it (9 of a -j2 study's last 70 s); replaying that study's job times in this order
+# ends it at the bound that its job-seconds set, whichever order the scheduler breaks ties in.
+PRIORITY_REFERENCE = 1000
+PRIORITY_CLOSING = 300
+PRIORITY_FIELDS = 200
+PRIORITY_ANIMATION = 150
+
+
 def case_dir(key):
     """results/runs/{scheme}/{case} of a case-table key "{scheme}/{case}"."""
     return f"results/runs/{key}"

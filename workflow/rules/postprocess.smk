@@ -27,6 +27,7 @@ rule fields:
     params:
         post=canonical(config_subset(POST, FIELDS_KEYS)),
         code=ANALYSIS_HASH,
+    priority: PRIORITY_FIELDS
     log:
         "logs/fields/{scheme}/{case}.log",
     benchmark:
@@ -58,6 +59,7 @@ rule tables:
     params:
         post=canonical(config_subset(POST, CLAIM_KEYS)),
         code=ANALYSIS_HASH,
+    priority: PRIORITY_CLOSING
     log:
         "logs/tables.log",
     conda:
@@ -83,6 +85,7 @@ rule figures:
         distributions=config["study"]["distributions"],
         resolutions=config["study"]["resolutions"],
         code=FIGURES_HASH,
+    priority: PRIORITY_CLOSING
     log:
         "logs/figures/{scheme}.log",
     conda:
@@ -102,6 +105,7 @@ rule headline_figure:
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS + ("spin_up_s",))),
         code=FIGURES_HASH,
+    priority: PRIORITY_CLOSING
     log:
         "logs/figures/headline.log",
     conda:

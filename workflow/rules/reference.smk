@@ -15,6 +15,7 @@ rule reference:
         length=config["physics"]["length"],
         speed=config["physics"]["lid_speed"],
         code=REFERENCE_HASH,
+    priority: PRIORITY_REFERENCE
     log:
         "logs/reference/reference.log",
     benchmark:

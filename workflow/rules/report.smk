@@ -58,6 +58,7 @@ rule report:
         # the report block only shapes the report; listed so that changing it reruns this rule
         options=canonical(config.get("report", {})),
         code=source_hash(("present",)),
+    priority: PRIORITY_CLOSING
     log:
         "logs/report.log",
     # the figures are re-encoded on two threads; the report is the study's last job
