@@ -92,8 +92,9 @@ def test_default_study_plan(tmp_path: Path) -> None:
 def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
     """Priorities of a dry run: each run at its resolution n, the relaxation and packing that
     precede a run (and the layouts they start from) half a step above; above every run, the
-    reference solve first, then the closing chain (tables, figures, report), then each run's
-    fields and animation; the fillers (layout quality, strips) 0."""
+    reference solve first, then the closing chain (tables, figures, report; the short headline
+    figure just below), then each run's fields and animation; the fillers (layout quality,
+    strips) 0."""
     res = snakemake(make_workdir(tmp_path), "-n", "all")
     got = {}
     for rule, block in re.findall(r"^(?:local)?rule (\w+):\n((?:    .*\n)+)",
@@ -114,8 +115,9 @@ def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
         by_rule.setdefault(rule, set()).add(p)
     top_run = max(runs.values())
     assert by_rule["reference"] == {1000.0}
-    for rule in ("tables", "figures", "headline_figure", "report"):
+    for rule in ("tables", "figures", "report"):
         assert by_rule[rule] == {300.0}, rule
+    assert by_rule["headline_figure"] == {290.0}  # a third of a figures job: after them
     assert by_rule["fields"] == {200.0} and by_rule["animate"] == {150.0}
     assert min(by_rule["animate"]) > top_run + 0.5
     assert not any(rule in ("layout_quality", "animation_strip") for rule, _ in got)

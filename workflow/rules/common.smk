@@ -73,6 +73,7 @@ def size_first(name="case", chain=0.0):
 # ends it at the bound that its job-seconds set, whichever order the scheduler breaks ties in.
 PRIORITY_REFERENCE = 1000
 PRIORITY_CLOSING = 300
+PRIORITY_HEADLINE = 290  # in the closing chain, after the figures, which take three times longer
 PRIORITY_FIELDS = 200
 PRIORITY_ANIMATION = 150
 

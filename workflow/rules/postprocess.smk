@@ -105,7 +105,7 @@ rule headline_figure:
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS + ("spin_up_s",))),
         code=FIGURES_HASH,
-    priority: PRIORITY_CLOSING
+    priority: PRIORITY_HEADLINE
     log:
         "logs/figures/headline.log",
     conda:
