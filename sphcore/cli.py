@@ -167,6 +167,7 @@ def _scheme_params(args: argparse.Namespace) -> Any:
 def _run(args: argparse.Namespace) -> int:
     from .cavity.case import run_case
     from .records import SimulationDiverged
+    from .threading_layer import slow_layer_warning
 
     params = _scheme_params(args)
     try:
@@ -186,6 +187,8 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     print(f"{args.output}: {data.attrs['message']}, "
           f"{data.attrs['particle_steps_per_second']:.3g} particle-steps/s")
+    if (slow := slow_layer_warning()) is not None:
+        print(f"sphcore: warning: {slow}", file=sys.stderr)
     return 0
 
 

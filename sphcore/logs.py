@@ -1,5 +1,6 @@
 """Logging for workflow steps: everything to the step's log file, an expected failure as one
-sentence naming the step and the log."""
+sentence naming the step and the log, and a warning when the step's parallel loops ran on
+Numba's slow threading layer."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from .records import SimulationDiverged
+from .threading_layer import slow_layer_warning
 
 
 @contextlib.contextmanager
@@ -31,5 +33,7 @@ def step_logging(log_path: str | Path, step: str) -> Iterator[logging.Logger]:
         print(f"{step} failed: {err} (log: {path})", file=sys.stderr)
         sys.exit(1)
     finally:
+        if (slow := slow_layer_warning()) is not None:
+            log.warning("%s: %s", step, slow)
         root.removeHandler(handler)
         handler.close()
