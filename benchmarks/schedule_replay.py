@@ -1,6 +1,6 @@
 """How well a local Snakemake run packed its jobs onto its cores, from the run's own log.
 
-    python benchmarks/schedule_replay.py study.log [--cores 2]
+    python benchmarks/schedule_replay.py study.log [--cores N]
 
 Reads every job of the log (rule, inputs, outputs, threads, priority, start and end stamps,
 1 s resolution) and prints, in seconds:
@@ -28,6 +28,15 @@ from pathlib import Path
 STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ [\d:]+ \d{4})\]$")
 RULE = re.compile(r"^(?:local)?rule (\w+):$")
 FINISHED = re.compile(r"^Finished job(?:id:)? (\d+)")
+CORES = re.compile(r"^Provided cores: (\d+)")
+
+
+def logged_cores(log: Path) -> int | None:
+    """The cores the run was given, as its log states them (None if it does not)."""
+    for line in log.read_text().splitlines():
+        if m := CORES.match(line):
+            return int(m.group(1))
+    return None
 
 
 @dataclass
@@ -133,8 +142,10 @@ def replay(jobs: dict[int, Job], deps: dict[int, set[int]], cores: int, tie: int
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("log", type=Path, help="the log of a finished local Snakemake run")
-    parser.add_argument("--cores", type=int, default=2, help="the run's -j (default 2)")
+    parser.add_argument("--cores", type=int, default=None,
+                        help="the run's cores (default: as its log states them, else 2)")
     args = parser.parse_args()
+    args.cores = args.cores or logged_cores(args.log) or 2
     jobs = read_jobs(args.log)
     if not jobs:
         raise SystemExit(f"{args.log}: no finished jobs found (is it a Snakemake log?)")

@@ -40,7 +40,7 @@ def write_log(path: Path, jobs: list[dict]) -> Path:
         events.append((j["start"], 0, [_stamp(j["start"]), *block, ""]))
         events.append((j["end"], 1, [_stamp(j["end"]),
                                      f"Finished jobid: {j['id']} (Rule: {j['rule']})", ""]))
-    lines = ["Building DAG of jobs..."]
+    lines = ["Building DAG of jobs...", "Provided cores: 2"]
     for _, _, chunk in sorted(events, key=lambda e: (e[0], e[1])):
         lines.extend(chunk)
     path.write_text("\n".join(lines) + "\n")
@@ -71,6 +71,7 @@ def test_the_log_gives_each_job_its_files_priority_and_seconds(tmp_path: Path) -
     # F takes R's output; run.h5 comes from no job of the log, so it adds no dependency
     assert replay_mod.dependencies(jobs) == {1: set(), 2: {1}, 3: set(), 4: set()}
     assert replay_mod.longest_chain(jobs, replay_mod.dependencies(jobs)) == 4.0
+    assert replay_mod.logged_cores(tmp_path / "study.log") == 2
 
 
 @pytest.mark.parametrize("tie", [1, -1])
