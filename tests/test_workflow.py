@@ -113,13 +113,13 @@ def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
     by_rule = {}
     for (rule, _), p in got.items():
         by_rule.setdefault(rule, set()).add(p)
-    top_run = max(runs.values())
-    assert by_rule["reference"] == {1000.0}
+    top = max(runs.values()) + 0.5  # the largest run's layout
+    one = {rule: ps.pop() for rule, ps in by_rule.items() if len(ps) == 1}
     for rule in ("tables", "figures", "report"):
-        assert by_rule[rule] == {300.0}, rule
-    assert by_rule["headline_figure"] == {290.0}  # a third of a figures job: after them
-    assert by_rule["fields"] == {200.0} and by_rule["animate"] == {150.0}
-    assert min(by_rule["animate"]) > top_run + 0.5
+        assert one[rule] == one["tables"], rule
+    # a headline figure takes a third of a figures job: after them
+    assert (one["reference"] > one["tables"] > one["headline_figure"] > one["fields"]
+            > one["animate"] > top)
     assert not any(rule in ("layout_quality", "animation_strip") for rule, _ in got)
 
 

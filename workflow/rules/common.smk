@@ -65,17 +65,19 @@ def size_first(name="case", chain=0.0):
     return priority
 
 
-# Priorities of the jobs around the runs, all above every run's (its n): the reference solve
-# first, since every fields job waits for it; each run's fields and animation as soon as the run
-# is done; the tables, figures and report, the study's closing chain, as soon as they can start.
-# Left at 0 (the other jobs' level) the reference ran after every run and alone, with the fields
-# waiting for it (9 of a -j2 study's last 70 s); replaying that study's job times in this order
-# ends it at the bound that its job-seconds set, whichever order the scheduler breaks ties in.
-PRIORITY_REFERENCE = 1000
-PRIORITY_CLOSING = 300
-PRIORITY_HEADLINE = 290  # in the closing chain, after the figures, which take three times longer
-PRIORITY_FIELDS = 200
-PRIORITY_ANIMATION = 150
+# Priorities of the jobs around the runs, all above every run's (its n, whatever n the study
+# takes): the reference solve first, since every fields job waits for it; the tables, figures
+# and report, the study's closing chain, as soon as they can start; each run's fields and
+# animation as soon as the run is done. Left at 0 (the other jobs' level) the reference ran
+# after every run and alone, with the fields waiting for it (9 of a -j2 study's last 70 s);
+# replaying that study's job times in this order ends it at the bound that its job-seconds
+# set, whichever order the scheduler breaks ties in.
+ABOVE_RUNS = int(CASES["n"].max()) + 1
+PRIORITY_REFERENCE = ABOVE_RUNS + 40
+PRIORITY_CLOSING = ABOVE_RUNS + 30
+PRIORITY_HEADLINE = ABOVE_RUNS + 29  # closing chain, after the figures (three times longer)
+PRIORITY_FIELDS = ABOVE_RUNS + 20
+PRIORITY_ANIMATION = ABOVE_RUNS + 10
 
 
 def case_dir(key):
