@@ -28,15 +28,13 @@ from pathlib import Path
 STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ [\d:]+ \d{4})\]$")
 RULE = re.compile(r"^(?:local)?rule (\w+):$")
 FINISHED = re.compile(r"^Finished job(?:id:)? (\d+)")
-CORES = re.compile(r"^Provided cores: (\d+)")
+CORES = re.compile(r"^Provided cores: (\d+)", re.M)
 
 
-def logged_cores(log: Path) -> int | None:
-    """The cores the run was given, as its log states them (None if it does not)."""
-    for line in log.read_text().splitlines():
-        if m := CORES.match(line):
-            return int(m.group(1))
-    return None
+def logged_cores(text: str) -> int | None:
+    """The cores a run was given, as the text of its log states them (None if it does not)."""
+    m = CORES.search(text)
+    return int(m.group(1)) if m else None
 
 
 @dataclass
@@ -57,13 +55,13 @@ class Job:
         return (self.end or self.start) - self.start
 
 
-def read_jobs(log: Path) -> dict[int, Job]:
-    """The jobs a Snakemake log started, keyed by job id, with start and end in seconds from
-    the log's first time stamp."""
+def read_jobs(text: str) -> dict[int, Job]:
+    """The jobs a Snakemake log's text started, keyed by job id, with start and end in seconds
+    from the log's first time stamp."""
     jobs: dict[int, Job] = {}
     t0 = now = None
     current: Job | None = None
-    for line in log.read_text().splitlines():
+    for line in text.splitlines():
         if m := STAMP.match(line):
             now = dt.datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
             t0 = t0 or now
@@ -116,8 +114,12 @@ def longest_chain(jobs: dict[int, Job], deps: dict[int, set[int]]) -> float:
 def replay(jobs: dict[int, Job], deps: dict[int, set[int]], cores: int, tie: int) -> float:
     """Makespan [s] of list scheduling on ``cores`` with the logged priorities; ties go to the
     lower job id (tie = 1) or the higher (tie = -1)."""
-    waiting = {k: set(d) for k, d in deps.items()}
-    ready = {k for k, d in waiting.items() if not d}
+    waiting = {k: len(d) for k, d in deps.items()}  # unfinished inputs of each job
+    needed_by: dict[int, list[int]] = {k: [] for k in deps}
+    for k, d in deps.items():
+        for maker in d:
+            needed_by[maker].append(k)
+    ready = {k for k, n in waiting.items() if n == 0}
     running: list[tuple[float, int]] = []
     free, now, done = cores, 0.0, 0
     while done < len(jobs):
@@ -131,11 +133,10 @@ def replay(jobs: dict[int, Job], deps: dict[int, set[int]], cores: int, tie: int
         now, k = heapq.heappop(running)
         free += min(jobs[k].threads, cores)
         done += 1
-        for other, d in waiting.items():
-            if k in d:
-                d.discard(k)
-                if not d:
-                    ready.add(other)
+        for other in needed_by[k]:
+            waiting[other] -= 1
+            if waiting[other] == 0:
+                ready.add(other)
     return now
 
 
@@ -145,8 +146,9 @@ def main() -> None:
     parser.add_argument("--cores", type=int, default=None,
                         help="the run's cores (default: as its log states them, else 2)")
     args = parser.parse_args()
-    args.cores = args.cores or logged_cores(args.log) or 2
-    jobs = read_jobs(args.log)
+    text = args.log.read_text()
+    args.cores = args.cores or logged_cores(text) or 2
+    jobs = read_jobs(text)
     if not jobs:
         raise SystemExit(f"{args.log}: no finished jobs found (is it a Snakemake log?)")
     deps = dependencies(jobs)

@@ -60,7 +60,7 @@ def reference_case(tmp_path: Path, reference_priority: float) -> dict:
         {"rule": "simulate", "id": 4, "outputs": ["b.h5"], "priority": 10, "start": 3,
          "end": 4},
     ]
-    return replay_mod.read_jobs(write_log(tmp_path / "study.log", jobs))
+    return replay_mod.read_jobs(write_log(tmp_path / "study.log", jobs).read_text())
 
 
 def test_the_log_gives_each_job_its_files_priority_and_seconds(tmp_path: Path) -> None:
@@ -71,7 +71,7 @@ def test_the_log_gives_each_job_its_files_priority_and_seconds(tmp_path: Path) -
     # F takes R's output; run.h5 comes from no job of the log, so it adds no dependency
     assert replay_mod.dependencies(jobs) == {1: set(), 2: {1}, 3: set(), 4: set()}
     assert replay_mod.longest_chain(jobs, replay_mod.dependencies(jobs)) == 4.0
-    assert replay_mod.logged_cores(tmp_path / "study.log") == 2
+    assert replay_mod.logged_cores((tmp_path / "study.log").read_text()) == 2
 
 
 @pytest.mark.parametrize("tie", [1, -1])
@@ -90,6 +90,6 @@ def test_a_two_thread_job_holds_both_cores(tmp_path: Path) -> None:
     jobs = replay_mod.read_jobs(write_log(tmp_path / "study.log", [
         {"rule": "report", "id": 1, "outputs": ["r.pdf"], "threads": 2, "start": 2, "end": 4},
         {"rule": "tables", "id": 2, "outputs": ["t.csv"], "start": 0, "end": 2},
-    ]))
+    ]).read_text())
     assert jobs[1].threads == 2
     assert replay_mod.replay(jobs, replay_mod.dependencies(jobs), 2, 1) == 4.0
