@@ -11,7 +11,8 @@ help:
 	@echo "make study   create .venv, install, run the whole study (snakemake -j$(JOBS) all)"
 	@echo "make test    create .venv, install, run the test suite"
 	@echo "make lint    ruff check"
-	@echo "make bench   this machine's WCSPH ceiling, then the solver throughput benchmark"
+	@echo "make bench   this machine's WCSPH ceiling, the solver throughput, then the paired"
+	@echo "             measurements (two threads over one, fractions of the ceiling)"
 	@echo "make validate  tvf against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
 	@echo "make sensitivity  the sensitivity runs (dt, XSPH, c0), then the report with their section"
 
@@ -37,6 +38,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/ceiling.py
 	$(BIN)/python benchmarks/throughput.py
+	$(BIN)/python benchmarks/paired_speed.py
 
 sensitivity: $(STAMP)
 	$(BIN)/snakemake -j$(JOBS) sensitivity

@@ -142,7 +142,9 @@ def main() -> None:
         t = {r["threads"]: r["seconds_per_step"] for r in rows
              if (r["scheme"], r["distribution"], r["n"]) == (scheme, dist, n)}
         if 1 in t and 2 in t:
-            print(f"2 threads / 1 thread: {t[1] / t[2]:.2f}x ({scheme}, {dist}, {n}^2)")
+            # minutes apart: on a shared machine the drift between them is in this ratio
+            print(f"2 threads / 1 thread: {t[1] / t[2]:.2f}x ({scheme}, {dist}, {n}^2; "
+                  "unpaired, see paired_speed.py)")
     for scheme, threads, dist in combos:
         sel = [r for r in rows if (r["scheme"], r["threads"], r["distribution"])
                == (scheme, threads, dist)]
