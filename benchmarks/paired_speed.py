@@ -23,6 +23,11 @@ set-up). Two figures come out of the windows:
 
 and how many windows reached the target.
 
+Each window also times a compute-only probe (independent multiply-adds, no memory traffic) at
+one and two threads: what the machine's two cores give at that moment. On this VM the solver's
+speed-up fell to 1.3-1.4x for minutes at a time while the probe stayed at 1.9-2.0x: the
+cores then share no cache, and what one thread writes and the other reads costs more.
+
 The ceiling part pairs the tuned kernel (benchmarks/ceiling.py, one thread, 84^2) with each
 scheme at 80^2 on one thread: fraction = the scheme's particle-steps/s over the kernel's,
 beside the fraction the speed targets ask (throughput.TARGETS over 9 M/s). A machine-readable
@@ -45,6 +50,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # throughput, ceiling beside it
 
+from numba import njit, prange  # noqa: E402
+
 from sphcore.cavity.case import cavity_particles  # noqa: E402
 from sphcore.cavity.layouts import fluid_layout  # noqa: E402
 from sphcore.params import CaseSpec, SchemeParams, TVFParams  # noqa: E402
@@ -57,6 +64,36 @@ from sphcore.sources import source_hash  # noqa: E402
 SPEEDUP_TARGET = 1.7  # two threads over one, the issue's target
 SECONDS_PER_SIDE = 0.3  # a side's run is about this long on one thread: long against the
 #                         clock, short against the drift
+
+
+@njit(cache=True, parallel=True)
+def _probe(items: int, iters: int) -> float:
+    # eight independent multiply-add chains per item: bound by the cores' arithmetic alone
+    out = np.empty(items)
+    for i in prange(items):
+        a0 = 1.0 + i * 1e-9
+        a1, a2, a3, a4, a5, a6, a7 = a0 + 1e-3, a0 + 2e-3, a0 + 3e-3, a0 + 4e-3, a0 + 5e-3, \
+            a0 + 6e-3, a0 + 7e-3
+        for _ in range(iters):
+            a0 = a0 * 0.9999999 + 1e-7
+            a1 = a1 * 0.9999999 + 1e-7
+            a2 = a2 * 0.9999999 + 1e-7
+            a3 = a3 * 0.9999999 + 1e-7
+            a4 = a4 * 0.9999999 + 1e-7
+            a5 = a5 * 0.9999999 + 1e-7
+            a6 = a6 * 0.9999999 + 1e-7
+            a7 = a7 * 0.9999999 + 1e-7
+        out[i] = a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
+    return out.sum()
+
+
+def probe_seconds(threads: int) -> float:
+    """Seconds of the compute-only probe (64 items of 20,000 iterations, about 2 ms on one
+    thread here) on ``threads`` threads."""
+    numba.set_num_threads(threads)
+    t0 = time.perf_counter()
+    _probe(64, 20000)
+    return time.perf_counter() - t0
 
 
 def paired_ratio(num: list[float], den: list[float]) -> Interval:
@@ -136,16 +173,26 @@ def thread_speedup(scheme: str, n: int, distribution: str, windows: int,
     state, params = spun_up(scheme, n, distribution)
     steps = steps_for(state, params, scheme)
 
-    def run(threads: int) -> float:
+    probe_seconds(1)  # the compile, or the cache load
+
+    def run(side: tuple[str, int]) -> float:
+        what, threads = side
+        if what == "probe":
+            return min(probe_seconds(threads) for _ in range(3))
         return advance_seconds(state, scheme, params, steps, threads)
 
-    t = timed_windows(run, (1, 2), windows, repeats)
+    sides = (("solver", 1), ("solver", 2), ("probe", 1), ("probe", 2))
+    timed = timed_windows(run, sides, windows, repeats)
+    t = {1: timed[sides[0]], 2: timed[sides[1]]}
+    probe = paired_ratio(timed[sides[2]], timed[sides[3]])
     speedup = paired_ratio(t[1], t[2])
     reached = sum(a / b >= SPEEDUP_TARGET for a, b in zip(t[1], t[2], strict=True))
     return {"scheme": scheme, "n": n, "distribution": distribution, "steps": steps,
             "particles": state.n_total, "seconds_1": t[1], "seconds_2": t[2],
             "best": best_ratio(t[1], t[2]),
             "speedup": speedup.value, "lo": speedup.lo, "hi": speedup.hi,
+            "probe_seconds_1": timed[sides[2]], "probe_seconds_2": timed[sides[3]],
+            "probe_speedup": probe.value,
             "windows_reaching_target": reached, "windows": windows}
 
 
@@ -215,7 +262,7 @@ def main() -> None:
                     print(f"  {scheme:>5} {n:4d}^2 {dist:>8}: best {r['best']:.2f}x, "
                           f"paired {r['speedup']:.2f}x {_interval(r)}, "
                           f"{r['windows_reaching_target']}/{r['windows']} windows >= "
-                          f"{SPEEDUP_TARGET}x", flush=True)
+                          f"{SPEEDUP_TARGET}x; the probe {r['probe_speedup']:.2f}x", flush=True)
     if not args.no_ceiling:
         print(f"one thread at 80^2 over the tuned ceiling kernel, {args.windows} windows:")
         for scheme in args.schemes:

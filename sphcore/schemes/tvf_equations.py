@@ -14,10 +14,10 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+import numpy as np
 from numba import njit, prange
 
 from ..records import (
-    FAIL_LEFT,
     FAIL_NONE,
     FAIL_NONFINITE,
     H_DMIN,
@@ -29,6 +29,7 @@ from ..records import (
 )
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
+from ..solver.particle_loops import first_failure, minimum_of, ordered_sum, position_failure
 from ..solver.row_blocks import (
     ROW_BLOCK,
     TWO_LOOP_SUMS,
@@ -320,36 +321,70 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
     wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost)
     stress_pass(k_.n_fluid, rho, u, ut, stress)
     acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, width, f, a, ab)
-    return rows, pairs, dmin[:k_.n_fluid].min()
+    return rows, pairs, minimum_of(dmin, k_.n_fluid)
 
 
 # --- the time stepping around evaluate (compiled with it) ---------------------------
+# Its per-particle loops run in parallel, each thread on the particles it takes in the passes
+# (solver.particle_loops says why); the failing particle and the kinetic energy are read back
+# serially, so both are those of a serial loop.
 
-# The two checks that stop at the first bad particle are functions of their own: as loops with
-# a `break` inside advance, where rows and pairs (nine arrays) stay live, Numba increfed and
-# decrefed those arrays on every particle of the loop: 14 % of a tvf step at 80^2 (measured).
-@njit(cache=True)
-def check_positions(x, nf, lo, hi) -> tuple[int, int]:
-    """(fail code, first bad fluid particle) for non-finite positions or positions outside
-    [lo, hi]^2 [m]; (FAIL_NONE, -1) when all are good."""
-    for i in range(nf):
-        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])):
-            return FAIL_NONFINITE, i
-        if x[i, 0] < lo or x[i, 0] > hi or x[i, 1] < lo or x[i, 1] > hi:
-            return FAIL_LEFT, i
-    return FAIL_NONE, -1
+@njit(cache=True, parallel=True)
+def kick_drift(x, u, ut, a, ab, half, dt, nf, lo, hi, x_keep, u_keep, ut_keep, codes):
+    """Steps 1-3 for the fluid, in place: keep x, u, ut (restored if the step fails), kick
+    u += half a, transport velocity ut = u + half ab [m/s], drift x += dt ut [m]; each
+    particle's position_failure (outside [lo, hi]^2 or not finite) in codes."""
+    for i in prange(nf):
+        x_keep[i, 0] = x[i, 0]
+        x_keep[i, 1] = x[i, 1]
+        u_keep[i, 0] = u[i, 0]
+        u_keep[i, 1] = u[i, 1]
+        ut_keep[i, 0] = ut[i, 0]
+        ut_keep[i, 1] = ut[i, 1]
+        u[i, 0] += half * a[i, 0]  # 1. kick
+        u[i, 1] += half * a[i, 1]
+        ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
+        ut[i, 1] = u[i, 1] + half * ab[i, 1]
+        x[i, 0] += dt * ut[i, 0]  # 3. drift
+        x[i, 1] += dt * ut[i, 1]
+        codes[i] = position_failure(x[i, 0], x[i, 1], lo, hi)
 
 
-@njit(cache=True)
-def kick_and_check(u, a, half, nf) -> tuple[int, int]:
-    """u <- u + half a for the fluid (half = dt/2 [s]), stopping at the first non-finite
-    velocity: (fail code, particle), (FAIL_NONE, -1) when all are finite."""
-    for i in range(nf):
+@njit(cache=True, parallel=True)
+def kick(x, u, a, rho, mass, half, nf, length, codes, ke_terms):
+    """Step 5 for the fluid, in place: u += half a [m/s]; FAIL_NONFINITE in codes where u is
+    not finite, and 0.5 m |u|^2 in ke_terms [J/m]. Returns the history's largest speed [m/s],
+    least and largest density [kg/m^3] and the fluid particles inside the walls' layers
+    (outside [0, length]^2); meaningless if a code is set."""
+    vmax = 0.0
+    rmin = math.inf
+    rmax = -math.inf
+    inside_walls = 0
+    for i in prange(nf):
         u[i, 0] += half * a[i, 0]
         u[i, 1] += half * a[i, 1]
-        if not (math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])):
-            return FAIL_NONFINITE, i
-    return FAIL_NONE, -1
+        finite = math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])
+        codes[i] = FAIL_NONE if finite else FAIL_NONFINITE
+        sp2 = u[i, 0] ** 2 + u[i, 1] ** 2
+        ke_terms[i] = 0.5 * mass[i] * sp2
+        vmax = max(vmax, math.sqrt(sp2))
+        rmin = min(rmin, rho[i])
+        rmax = max(rmax, rho[i])
+        if x[i, 0] < 0.0 or x[i, 0] > length or x[i, 1] < 0.0 or x[i, 1] > length:
+            inside_walls += 1
+    return vmax, rmin, rmax, inside_walls
+
+
+@njit(cache=True, parallel=True)
+def restore(x, u, ut, nf, x_keep, u_keep, ut_keep):
+    """The fluid's x, u, ut as kick_drift kept them (a failed step undone)."""
+    for i in prange(nf):
+        x[i, 0] = x_keep[i, 0]
+        x[i, 1] = x_keep[i, 1]
+        u[i, 0] = u_keep[i, 0]
+        u[i, 1] = u_keep[i, 1]
+        ut[i, 0] = ut_keep[i, 0]
+        ut[i, 1] = ut_keep[i, 1]
 
 
 @njit(cache=True)
@@ -366,50 +401,25 @@ def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs,
     if first:
         rows, pairs, _ = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
                                   stress, a, ab)
-    x_keep = x[:nf].copy()
-    u_keep = u[:nf].copy()
-    ut_keep = ut[:nf].copy()
+    x_keep = np.empty((nf, 2))
+    u_keep = np.empty((nf, 2))
+    ut_keep = np.empty((nf, 2))
+    codes = np.empty(nf, np.int8)  # read back serially: a byte each
+    ke_terms = np.empty(nf)
     for s in range(nsteps):
-        for i in range(nf):
-            # the state before the step, kept in the loop that overwrites it (1 % of a step
-            # against separate slice copies)
-            x_keep[i, 0] = x[i, 0]
-            x_keep[i, 1] = x[i, 1]
-            u_keep[i, 0] = u[i, 0]
-            u_keep[i, 1] = u[i, 1]
-            ut_keep[i, 0] = ut[i, 0]
-            ut_keep[i, 1] = ut[i, 1]
-            u[i, 0] += half * a[i, 0]  # 1. kick
-            u[i, 1] += half * a[i, 1]
-            ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
-            ut[i, 1] = u[i, 1] + half * ab[i, 1]
-            x[i, 0] += dt * ut[i, 0]  # 3. drift
-            x[i, 1] += dt * ut[i, 1]
+        kick_drift(x, u, ut, a, ab, half, dt, nf, lo, hi, x_keep, u_keep, ut_keep, codes)
         d = math.inf
-        code, bad = check_positions(x, nf, lo, hi)
+        code, bad = first_failure(codes)
         if code == FAIL_NONE:
             rows, pairs, d = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
                                       stress, a, ab)  # 4.
-            code, bad = kick_and_check(u, a, half, nf)  # 5.
+            vmax, rmin, rmax, inside_walls = kick(x, u, a, rho, mass, half, nf, k_.length,
+                                                  codes, ke_terms)  # 5.
+            code, bad = first_failure(codes)
         if code != FAIL_NONE:
-            x[:nf] = x_keep
-            u[:nf] = u_keep
-            ut[:nf] = ut_keep
+            restore(x, u, ut, nf, x_keep, u_keep, ut_keep)
             return s, code, bad, rows, pairs
-        ke = 0.0
-        vmax = 0.0
-        rmin = math.inf
-        rmax = -math.inf
-        inside_walls = 0
-        for i in range(nf):
-            sp2 = u[i, 0] ** 2 + u[i, 1] ** 2
-            ke += 0.5 * mass[i] * sp2
-            vmax = max(vmax, math.sqrt(sp2))
-            rmin = min(rmin, rho[i])
-            rmax = max(rmax, rho[i])
-            if x[i, 0] < 0.0 or x[i, 0] > k_.length or x[i, 1] < 0.0 or x[i, 1] > k_.length:
-                inside_walls += 1
-        hist[s, H_KE] = ke
+        hist[s, H_KE] = ordered_sum(ke_terms)
         hist[s, H_VMAX] = vmax
         hist[s, H_RHO_MIN] = rmin
         hist[s, H_RHO_MAX] = rmax

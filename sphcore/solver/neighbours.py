@@ -207,6 +207,40 @@ def _back_to_back(rows: VerletRows) -> VerletRows:
     return VerletRows(cand, ncand, start, rows.xref, rows.grid, rows.dist)
 
 
+@njit(cache=True, inline="always")
+def _top_two(first: float, second: float, d2: float) -> tuple[float, float]:
+    # the largest two values with d2 among them; a nan (rows never built) goes to the top
+    if not d2 <= second:
+        if not d2 <= first:
+            return d2, first
+        return first, d2
+    return first, second
+
+
+@njit(cache=True, parallel=True)
+def largest_two_displacements(x: np.ndarray, xref: np.ndarray, n_fluid: int
+                              ) -> tuple[float, float]:
+    """The largest and second largest squared displacement [m^2] of the fluid particles
+    from xref (nan when never built), each block of particles in parallel and the blocks'
+    two largest merged after (solver.particle_loops: the same two values as a serial scan)."""
+    nb = n_blocks(n_fluid)
+    tops = np.zeros((nb, 2))
+    for b in prange(nb):
+        first = 0.0
+        second = 0.0
+        for i in range(b * ROW_BLOCK, block_end(b, n_fluid)):
+            d2 = (x[i, 0] - xref[i, 0]) ** 2 + (x[i, 1] - xref[i, 1]) ** 2
+            first, second = _top_two(first, second, d2)
+        tops[b, 0] = first
+        tops[b, 1] = second
+    first = 0.0
+    second = 0.0
+    for b in range(nb):
+        first, second = _top_two(first, second, tops[b, 0])
+        first, second = _top_two(first, second, tops[b, 1])
+    return first, second
+
+
 @njit(cache=True)
 def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float,
                         rows: VerletRows) -> VerletRows:
@@ -216,17 +250,7 @@ def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float
     every pair closer than the support. (Twice the largest, the usual test, rebuilt random
     layouts twice as often: their fastest particle sits alone in a lid corner.) Returns the
     rows, enlarged when a row outgrew them. Walls never move."""
-    first = 0.0  # the largest and second largest squared displacements
-    second = 0.0
-    xref = rows.xref
-    for i in range(n_fluid):
-        d2 = (x[i, 0] - xref[i, 0]) ** 2 + (x[i, 1] - xref[i, 1]) ** 2
-        if not d2 <= second:  # also true for nan (never built)
-            if not d2 <= first:
-                second = first
-                first = d2
-            else:
-                second = d2
+    first, second = largest_two_displacements(x, rows.xref, n_fluid)
     if math.sqrt(first) + math.sqrt(second) < skin:
         return rows
     nt = x.shape[0]

@@ -1,0 +1,70 @@
+"""Per-particle loops of a step that run in parallel, each thread on the particles it also
+takes in the passes, and the serial scans that read their per-particle results back.
+
+Why parallel: a loop run on the main thread alone (the kick, the drift, the copies, the
+history) reads every particle the other thread wrote in the passes and writes every particle
+it reads next. Where a VM's two cores share no cache, that traffic cost a two-thread `paper`
+80^2 step about 0.2 ms of 1.2 ms: the step ran 1.34-1.41x faster on two threads than on one,
+while a compute-only probe ran 1.9-2.0x faster in the same seconds; with these loops parallel,
+1.59-1.67x (benchmarks/paired_speed.py, docs/performance.md). Nothing here changes a result:
+each particle's values are computed as before, the minima and maxima are exact in any order,
+and the one sum whose bits depend on its order, the kinetic energy, is still summed serially
+in particle order from per-particle terms the parallel loop stores.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..records import FAIL_LEFT, FAIL_NONE, FAIL_NONFINITE
+
+
+@njit(cache=True, inline="always")
+def position_failure(px: float, py: float, lo: float, hi: float) -> int:
+    """FAIL_NONFINITE if the position is not finite, FAIL_LEFT if it is outside [lo, hi]^2
+    [m], else FAIL_NONE."""
+    if not (math.isfinite(px) and math.isfinite(py)):
+        return FAIL_NONFINITE
+    if px < lo or px > hi or py < lo or py > hi:
+        return FAIL_LEFT
+    return FAIL_NONE
+
+
+@njit(cache=True, inline="always")
+def step_failure(px: float, py: float, vx: float, vy: float, lo: float, hi: float) -> int:
+    """FAIL_NONFINITE if a position or velocity is not finite, FAIL_LEFT if the position is
+    outside [lo, hi]^2 [m], else FAIL_NONE (a fluid particle's check after its step)."""
+    if not (math.isfinite(vx) and math.isfinite(vy)):
+        return FAIL_NONFINITE
+    return position_failure(px, py, lo, hi)
+
+
+@njit(cache=True)
+def first_failure(codes: np.ndarray) -> tuple[int, int]:
+    """(code, particle) of the first particle whose code is not FAIL_NONE, (FAIL_NONE, -1)
+    when there is none: the particle a serial check would have stopped at."""
+    for i in range(codes.shape[0]):
+        if codes[i] != FAIL_NONE:
+            return codes[i], i
+    return FAIL_NONE, -1
+
+
+@njit(cache=True)
+def ordered_sum(values: np.ndarray) -> float:
+    """values[0] + values[1] + ... in that order (the bits of a serial sum)."""
+    total = 0.0
+    for i in range(values.shape[0]):
+        total += values[i]
+    return total
+
+
+@njit(cache=True, parallel=True)
+def minimum_of(values: np.ndarray, n: int) -> float:
+    """The least of values[:n] (inf when n = 0); exact in any order [as values]."""
+    least = math.inf
+    for i in prange(n):
+        least = min(least, values[i])
+    return least
