@@ -1,6 +1,6 @@
 """The `paper` scheme as the object the run loop calls: its facts, stability limits and
 parameters, and the Stepper that runs the book's leapfrog (docs/formulation.md, "Time
-stepping"), compiled as paper_equations.advance around paper_equations.evaluate.
+stepping"), compiled as paper_stepping.advance around paper_equations.evaluate.
 
 Time level k holds x^k and the half-step velocity v^{k-1/2}. Step s = 1 evaluates at (x^0, v^0)
 and sets v^{1/2} = v^0 + dt/2 a^0 + av^0; step s >= 2 (k = s - 1) evaluates at
@@ -75,7 +75,8 @@ class Stepper:
 
     def __init__(self, state: Particles, params: SchemeParams) -> None:
         from ..solver.neighbours import new_pair_rows, new_verlet_rows
-        from .paper_equations import advance, new_scratch
+        from .paper_equations import new_scratch
+        from .paper_stepping import advance
 
         n = state.n_total
         self._advance = advance  # the compiled leapfrog, imported with the run (see above)
@@ -91,10 +92,13 @@ class Stepper:
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:
         """Run nsteps (the first one being step 1 when ``first``); (done, fail code, particle)."""
+        import numba  # loaded with the compiled loop already
+
         s = self.state
         done, code, bad, self.rows, self.pairs = self._advance(
             self.k, s.x, s.v, s.rho, s.p, s.e, s.mass, self.a, self.av, self.de, self.eps,
-            bool(first), int(nsteps), hist, self.rows, self.pairs, self.scratch)
+            bool(first), int(nsteps), hist, self.rows, self.pairs, self.scratch,
+            numba.get_num_threads() > 1)
         return done, code, bad
 
     def snapshot_extra(self) -> dict[str, np.ndarray]:

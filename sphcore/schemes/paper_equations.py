@@ -1,6 +1,7 @@
 """The paper's SPH equations (Liu & Liu's shear-cavity code, docs/formulation.md), as Numba
 passes composed from one small inline function per equation; ``evaluate`` is one evaluation
-and ``advance`` the leapfrog around it (the time levels are set out in schemes/paper.py).
+and schemes/paper_stepping.py the leapfrog around it (the time levels are set out in
+schemes/paper.py).
 
 Every loop is a gather loop: particle i sums over its own pair row and writes only its own
 entries, so results do not depend on the thread count. Notation as in docs/formulation.md:
@@ -21,17 +22,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from ..records import (
-    FAIL_NONE,
-    H_DMIN,
-    H_KE,
-    H_RHO_MAX,
-    H_RHO_MIN,
-    H_VMAX,
-)
 from ..solver.kernels import cubic_pair, cubic_sigma, cubic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
-from ..solver.particle_loops import first_failure, minimum_of, ordered_sum, step_failure
+from ..solver.particle_loops import minimum_of, minimum_of_serial, serial_twin
 from ..solver.row_blocks import (
     ROW_BLOCK,
     block_end,
@@ -269,15 +262,20 @@ def walls_and_volumes(n_fluid, rho0, c, rho, p, mass, vol):
         vol[i] = mass[i] / rho[i]
 
 
+walls_and_volumes_serial = serial_twin(walls_and_volumes)
+
+
 @njit(cache=True)
-def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
+def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps, threaded=True):
     """One full evaluation at (x, v); updates rho and p in place, fills a, av, de, eps.
 
     Walls reset -> density and EOS for all -> strain rate -> fluid rates. Returns the Verlet
     rows and pair rows (either possibly enlarged) and the minimum fluid-fluid distance [m].
+    ``threaded``: the per-particle loops on Numba's threads, else their serial twins
+    (solver.particle_loops; the same bits), as the caller knows how many threads it set.
     """
     nt = x.shape[0]
-    rows = refresh_verlet_rows(x, k_.n_fluid, 2.0 * k_.h, SKIN * k_.h, rows)
+    rows = refresh_verlet_rows(x, k_.n_fluid, 2.0 * k_.h, SKIN * k_.h, rows, threaded)
     if pairs.nbr.shape[0] < rows.cand.shape[0]:
         pairs = new_pair_rows(nt, rows.cand.shape[0])
     vol = scratch[0]
@@ -285,7 +283,10 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
     tr2 = scratch[2:5].T  # (N, 3): xx, xy, yy of particle i at tr2[i]
     dmin = scratch[5]
     vol_new = scratch[6]
-    walls_and_volumes(k_.n_fluid, k_.rho0, k_.c, rho, p, mass, vol)
+    if threaded:
+        walls_and_volumes(k_.n_fluid, k_.rho0, k_.c, rho, p, mass, vol)
+    else:
+        walls_and_volumes_serial(k_.n_fluid, k_.rho0, k_.c, rho, p, mass, vol)
     nbr, cnt, w, f = pairs
     start = rows.start
     width = row_width(rows)
@@ -293,112 +294,5 @@ def evaluate(k_, x, v, rho, p, mass, rows, pairs, scratch, a, av, de, eps):
                       rho, p, vol_new, dmin, nbr, cnt, w, f)
     strain_rate(x, nbr, cnt, start, width, f, vol_new, v, k_.eta, rho, p, eps, pr2, tr2)
     fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av, de)
-    return rows, pairs, minimum_of(dmin, k_.n_fluid)
-
-
-# --- the time stepping around evaluate (compiled with it) ---------------------------
-# Its per-particle loops run in parallel, each thread on the particles it takes in the passes
-# (solver.particle_loops says why); the failing particle and the kinetic energy are read back
-# serially, so both are those of a serial loop.
-
-@njit(cache=True, parallel=True)
-def keep_and_predict(x, v, e, rho, p, a, half, n_fluid, keep_x, keep_v, keep_e, keep_rho,
-                     keep_p, vv):
-    """The state before the step (restored if it fails) and the predicted velocities
-    vv = v + half a of the fluid, v of the walls [m/s] (half = 0 at the first step)."""
-    for i in prange(rho.shape[0]):
-        keep_rho[i] = rho[i]
-        keep_p[i] = p[i]
-        if i < n_fluid:
-            keep_x[i, 0] = x[i, 0]
-            keep_x[i, 1] = x[i, 1]
-            keep_v[i, 0] = v[i, 0]
-            keep_v[i, 1] = v[i, 1]
-            keep_e[i] = e[i]
-            vv[i, 0] = v[i, 0] + half * a[i, 0]
-            vv[i, 1] = v[i, 1] + half * a[i, 1]
-        else:
-            vv[i, 0] = v[i, 0]
-            vv[i, 1] = v[i, 1]
-
-
-@njit(cache=True, parallel=True)
-def kick_drift(x, v, e, a, av, de, mass, rho, kick, dt, n_fluid, length, codes, ke_terms):
-    """The fluid's new velocities v + kick a + av [m/s], positions x + dt v [m] and energies
-    e + kick de [J/kg], in place; each particle's step_failure in codes and 0.5 m |v|^2 in
-    ke_terms [J/m]. Returns the largest speed [m/s] and the least and largest density
-    [kg/m^3] (the history; meaningless if a code is set)."""
-    vmax = 0.0
-    rmin = math.inf
-    rmax = -math.inf
-    for i in prange(n_fluid):
-        vx = v[i, 0] + kick * a[i, 0] + av[i, 0]
-        vy = v[i, 1] + kick * a[i, 1] + av[i, 1]
-        px = x[i, 0] + dt * vx
-        py = x[i, 1] + dt * vy
-        codes[i] = step_failure(px, py, vx, vy, 0.0, length)
-        v[i, 0] = vx
-        v[i, 1] = vy
-        x[i, 0] = px
-        x[i, 1] = py
-        e[i] += kick * de[i]
-        sp2 = vx**2 + vy**2
-        ke_terms[i] = 0.5 * mass[i] * sp2
-        vmax = max(vmax, math.sqrt(sp2))
-        rmin = min(rmin, rho[i])
-        rmax = max(rmax, rho[i])
-    return vmax, rmin, rmax
-
-
-@njit(cache=True, parallel=True)
-def restore(x, v, e, rho, p, n_fluid, keep_x, keep_v, keep_e, keep_rho, keep_p):
-    """The state keep_and_predict kept, back in place (a failed step undone)."""
-    for i in prange(rho.shape[0]):
-        rho[i] = keep_rho[i]
-        p[i] = keep_p[i]
-        if i < n_fluid:
-            x[i, 0] = keep_x[i, 0]
-            x[i, 1] = keep_x[i, 1]
-            v[i, 0] = keep_v[i, 0]
-            v[i, 1] = keep_v[i, 1]
-            e[i] = keep_e[i]
-
-
-@njit(cache=True)
-def advance(k_, x, v, rho, p, e, mass, a, av, de, eps, first, nsteps, hist, rows, pairs,
-            scratch):
-    """Advance nsteps of the book's leapfrog in place; returns (steps done, fail code,
-    failing particle, Verlet rows, pair rows). hist rows get the H_* columns of each step.
-    A failing step is undone: the state is the one after the last good step."""
-    nt = x.shape[0]
-    n_fluid = k_.n_fluid
-    dt = k_.dt
-    vv = np.empty((nt, 2))
-    keep_x = np.empty((n_fluid, 2))
-    keep_v = np.empty((n_fluid, 2))
-    keep_e = np.empty(n_fluid)
-    keep_rho = np.empty(nt)
-    keep_p = np.empty(nt)
-    codes = np.empty(n_fluid, np.int8)  # read back serially: a byte each
-    ke_terms = np.empty(n_fluid)
-    for s in range(nsteps):
-        is_first = first and s == 0
-        # v_pred = v^{k-1/2} + dt/2 a^{k-1} (v^0 itself at the first step)
-        half = 0.0 if is_first else 0.5 * dt
-        keep_and_predict(x, v, e, rho, p, a, half, n_fluid, keep_x, keep_v, keep_e, keep_rho,
-                         keep_p, vv)
-        rows, pairs, dmin = evaluate(k_, x, vv, rho, p, mass, rows, pairs, scratch, a, av, de,
-                                     eps)
-        kick = 0.5 * dt if is_first else dt
-        vmax, rmin, rmax = kick_drift(x, v, e, a, av, de, mass, rho, kick, dt, n_fluid,
-                                      k_.length, codes, ke_terms)
-        code, bad = first_failure(codes)
-        if code != FAIL_NONE:
-            restore(x, v, e, rho, p, n_fluid, keep_x, keep_v, keep_e, keep_rho, keep_p)
-            return s, code, bad, rows, pairs
-        hist[s, H_KE] = ordered_sum(ke_terms)
-        hist[s, H_VMAX] = vmax
-        hist[s, H_RHO_MIN] = rmin
-        hist[s, H_RHO_MAX] = rmax
-        hist[s, H_DMIN] = dmin
-    return nsteps, FAIL_NONE, -1, rows, pairs
+    nearest = minimum_of(dmin, k_.n_fluid) if threaded else minimum_of_serial(dmin, k_.n_fluid)
+    return rows, pairs, nearest

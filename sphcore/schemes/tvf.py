@@ -1,6 +1,6 @@
 """The `tvf` scheme as the object the run loop calls: its facts, stability limits, `auto`
 sound speed and time step, and the Stepper that runs kick-drift-kick with the transport
-velocity, compiled as tvf_equations.advance around tvf_equations.evaluate.
+velocity, compiled as tvf_stepping.advance around tvf_equations.evaluate.
 
 Start: u = u~ = 0, evaluate a and a^b at the initial positions. Each step (TVF.md):
 1. u <- u + dt/2 a;  2. u~ <- u + dt/2 a^b (a^b of the previous evaluation);  3. x <- x + dt u~;
@@ -78,7 +78,7 @@ class Stepper:
 
     def __init__(self, state: Particles, params: TVFParams) -> None:
         from ..solver.neighbours import new_pair_rows, new_verlet_rows
-        from .tvf_equations import advance
+        from .tvf_stepping import advance
 
         n = state.n_total
         self._advance = advance  # the compiled kick-drift-kick, imported with the run (see above)
@@ -96,11 +96,13 @@ class Stepper:
 
     def advance(self, first: bool, nsteps: int, hist: np.ndarray) -> tuple[int, int, int]:
         """Run nsteps (evaluating the start first when ``first``); (done, fail code, particle)."""
+        import numba  # loaded with the compiled loop already
+
         s = self.state
         done, code, bad, self.rows, self.pairs = self._advance(
             self.k, s.x, s.v, self.ut, s.rho, s.p, s.mass, self.a, self.ab, bool(first),
             int(nsteps), hist, self.rows, self.pairs, self.vol, self.dmin, self.u_ghost,
-            self.stress)
+            self.stress, numba.get_num_threads() > 1)
         return done, code, bad
 
     def snapshot_extra(self) -> dict[str, np.ndarray]:

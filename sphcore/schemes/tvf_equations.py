@@ -5,8 +5,8 @@ Gather loops throughout (results independent of the thread count). One evaluatio
 -> pass 1 over all particles (pairs with 0 < r < 3h and their quintic W, grad W stored once;
 number density, volume, fluid rho and p) -> pass 2 over walls (Shepard pressure, inverse-EOS
 density, ghost velocity) -> the artificial stress of each fluid particle -> pass 3 over fluid
-(momentum and background-pressure accelerations). ``advance`` is kick-drift-kick around
-``evaluate`` (its five stages are set out in schemes/tvf.py).
+(momentum and background-pressure accelerations). schemes/tvf_stepping.py is kick-drift-kick
+around ``evaluate`` (its five stages are set out in schemes/tvf.py).
 """
 
 from __future__ import annotations
@@ -14,22 +14,11 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit, prange
 
-from ..records import (
-    FAIL_NONE,
-    FAIL_NONFINITE,
-    H_DMIN,
-    H_IN_WALLS,
-    H_KE,
-    H_RHO_MAX,
-    H_RHO_MIN,
-    H_VMAX,
-)
 from ..solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from ..solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
-from ..solver.particle_loops import first_failure, minimum_of, ordered_sum, position_failure
+from ..solver.particle_loops import minimum_of, minimum_of_serial
 from ..solver.row_blocks import (
     ROW_BLOCK,
     TWO_LOOP_SUMS,
@@ -305,12 +294,15 @@ def acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, w
 
 
 @njit(cache=True)
-def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stress, a, ab):
+def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stress, a, ab,
+             threaded=True):
     """One evaluation at x with momentum velocity u and transport velocity ut: volumes, fluid
     rho and p, wall p/rho/ghost velocity, then a and ab. Returns (rows, pairs, min fluid-fluid
-    distance [m]); either set of rows may have been enlarged."""
+    distance [m]); either set of rows may have been enlarged. ``threaded``: the per-particle
+    loops on Numba's threads, else their serial twins (solver.particle_loops; the same bits)."""
     nt = x.shape[0]
-    rows = refresh_verlet_rows(x, k_.n_fluid, QUINTIC_SUPPORT * k_.h, SKIN * k_.h, rows)
+    rows = refresh_verlet_rows(x, k_.n_fluid, QUINTIC_SUPPORT * k_.h, SKIN * k_.h, rows,
+                               threaded)
     if pairs.nbr.shape[0] < rows.cand.shape[0]:
         pairs = new_pair_rows(nt, rows.cand.shape[0])
     nbr, cnt, w, f = pairs
@@ -321,108 +313,6 @@ def evaluate(k_, x, u, ut, u_wall, rho, p, rows, pairs, vol, dmin, u_ghost, stre
     wall_pass(k_.n_fluid, k_.rho0, k_.p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost)
     stress_pass(k_.n_fluid, rho, u, ut, stress)
     acceleration_pass(k_, x, u, u_ghost, vol, rho, p, stress, nbr, cnt, start, width, f, a, ab)
-    return rows, pairs, minimum_of(dmin, k_.n_fluid)
-
-
-# --- the time stepping around evaluate (compiled with it) ---------------------------
-# Its per-particle loops run in parallel, each thread on the particles it takes in the passes
-# (solver.particle_loops says why); the failing particle and the kinetic energy are read back
-# serially, so both are those of a serial loop.
-
-@njit(cache=True, parallel=True)
-def kick_drift(x, u, ut, a, ab, half, dt, nf, lo, hi, x_keep, u_keep, ut_keep, codes):
-    """Steps 1-3 for the fluid, in place: keep x, u, ut (restored if the step fails), kick
-    u += half a, transport velocity ut = u + half ab [m/s], drift x += dt ut [m]; each
-    particle's position_failure (outside [lo, hi]^2 or not finite) in codes."""
-    for i in prange(nf):
-        x_keep[i, 0] = x[i, 0]
-        x_keep[i, 1] = x[i, 1]
-        u_keep[i, 0] = u[i, 0]
-        u_keep[i, 1] = u[i, 1]
-        ut_keep[i, 0] = ut[i, 0]
-        ut_keep[i, 1] = ut[i, 1]
-        u[i, 0] += half * a[i, 0]  # 1. kick
-        u[i, 1] += half * a[i, 1]
-        ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
-        ut[i, 1] = u[i, 1] + half * ab[i, 1]
-        x[i, 0] += dt * ut[i, 0]  # 3. drift
-        x[i, 1] += dt * ut[i, 1]
-        codes[i] = position_failure(x[i, 0], x[i, 1], lo, hi)
-
-
-@njit(cache=True, parallel=True)
-def kick(x, u, a, rho, mass, half, nf, length, codes, ke_terms):
-    """Step 5 for the fluid, in place: u += half a [m/s]; FAIL_NONFINITE in codes where u is
-    not finite, and 0.5 m |u|^2 in ke_terms [J/m]. Returns the history's largest speed [m/s],
-    least and largest density [kg/m^3] and the fluid particles inside the walls' layers
-    (outside [0, length]^2); meaningless if a code is set."""
-    vmax = 0.0
-    rmin = math.inf
-    rmax = -math.inf
-    inside_walls = 0
-    for i in prange(nf):
-        u[i, 0] += half * a[i, 0]
-        u[i, 1] += half * a[i, 1]
-        finite = math.isfinite(u[i, 0]) and math.isfinite(u[i, 1])
-        codes[i] = FAIL_NONE if finite else FAIL_NONFINITE
-        sp2 = u[i, 0] ** 2 + u[i, 1] ** 2
-        ke_terms[i] = 0.5 * mass[i] * sp2
-        vmax = max(vmax, math.sqrt(sp2))
-        rmin = min(rmin, rho[i])
-        rmax = max(rmax, rho[i])
-        if x[i, 0] < 0.0 or x[i, 0] > length or x[i, 1] < 0.0 or x[i, 1] > length:
-            inside_walls += 1
-    return vmax, rmin, rmax, inside_walls
-
-
-@njit(cache=True, parallel=True)
-def restore(x, u, ut, nf, x_keep, u_keep, ut_keep):
-    """The fluid's x, u, ut as kick_drift kept them (a failed step undone)."""
-    for i in prange(nf):
-        x[i, 0] = x_keep[i, 0]
-        x[i, 1] = x_keep[i, 1]
-        u[i, 0] = u_keep[i, 0]
-        u[i, 1] = u_keep[i, 1]
-        ut[i, 0] = ut_keep[i, 0]
-        ut[i, 1] = ut_keep[i, 1]
-
-
-@njit(cache=True)
-def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs, vol, dmin,
-            u_ghost, stress):
-    """Advance nsteps of kick-drift-kick in place (x, u, ut, rho, p; walls fixed); returns
-    (steps done, fail code, failing particle, rows, pairs). ``first``: evaluate at the initial
-    positions before step 1. Positions and velocities of a failing step are not kept."""
-    nf = k_.n_fluid
-    dt = k_.dt
-    half = 0.5 * dt
-    lo = -k_.outer
-    hi = k_.length + k_.outer
-    if first:
-        rows, pairs, _ = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
-                                  stress, a, ab)
-    x_keep = np.empty((nf, 2))
-    u_keep = np.empty((nf, 2))
-    ut_keep = np.empty((nf, 2))
-    codes = np.empty(nf, np.int8)  # read back serially: a byte each
-    ke_terms = np.empty(nf)
-    for s in range(nsteps):
-        kick_drift(x, u, ut, a, ab, half, dt, nf, lo, hi, x_keep, u_keep, ut_keep, codes)
-        d = math.inf
-        code, bad = first_failure(codes)
-        if code == FAIL_NONE:
-            rows, pairs, d = evaluate(k_, x, u, ut, u, rho, p, rows, pairs, vol, dmin, u_ghost,
-                                      stress, a, ab)  # 4.
-            vmax, rmin, rmax, inside_walls = kick(x, u, a, rho, mass, half, nf, k_.length,
-                                                  codes, ke_terms)  # 5.
-            code, bad = first_failure(codes)
-        if code != FAIL_NONE:
-            restore(x, u, ut, nf, x_keep, u_keep, ut_keep)
-            return s, code, bad, rows, pairs
-        hist[s, H_KE] = ordered_sum(ke_terms)
-        hist[s, H_VMAX] = vmax
-        hist[s, H_RHO_MIN] = rmin
-        hist[s, H_RHO_MAX] = rmax
-        hist[s, H_DMIN] = d
-        hist[s, H_IN_WALLS] = inside_walls
-    return nsteps, FAIL_NONE, -1, rows, pairs
+    if threaded:  # else the serial twin (solver.particle_loops)
+        return rows, pairs, minimum_of(dmin, k_.n_fluid)
+    return rows, pairs, minimum_of_serial(dmin, k_.n_fluid)

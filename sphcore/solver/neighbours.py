@@ -29,6 +29,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from .particle_loops import serial_twin
 from .row_blocks import LANES, ROW_BLOCK, block_end, entry, n_blocks
 
 
@@ -241,16 +242,23 @@ def largest_two_displacements(x: np.ndarray, xref: np.ndarray, n_fluid: int
     return first, second
 
 
+largest_two_displacements_serial = serial_twin(largest_two_displacements)
+
+
 @njit(cache=True)
 def refresh_verlet_rows(x: np.ndarray, n_fluid: int, support: float, skin: float,
-                        rows: VerletRows) -> VerletRows:
+                        rows: VerletRows, threaded: bool = True) -> VerletRows:
     """(Re)build the candidate rows (radius support + skin [m]) when the two largest
     displacements of fluid particles since the last build add up to the skin: a pair's
     distance changes by at most the sum of its two displacements, so the rows always hold
     every pair closer than the support. (Twice the largest, the usual test, rebuilt random
     layouts twice as often: their fastest particle sits alone in a lid corner.) Returns the
-    rows, enlarged when a row outgrew them. Walls never move."""
-    first, second = largest_two_displacements(x, rows.xref, n_fluid)
+    rows, enlarged when a row outgrew them. Walls never move. ``threaded``: the displacement
+    scan on Numba's threads, else its serial twin (solver.particle_loops; the same values)."""
+    if threaded:
+        first, second = largest_two_displacements(x, rows.xref, n_fluid)
+    else:
+        first, second = largest_two_displacements_serial(x, rows.xref, n_fluid)
     if math.sqrt(first) + math.sqrt(second) < skin:
         return rows
     nt = x.shape[0]

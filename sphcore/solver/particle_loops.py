@@ -10,16 +10,35 @@ while a compute-only probe ran 1.9-2.0x faster in the same seconds; with these l
 each particle's values are computed as before, the minima and maxima are exact in any order,
 and the one sum whose bits depend on its order, the kinetic energy, is still summed serially
 in particle order from per-particle terms the parallel loop stores.
+
+On one thread a parallel loop still pays its launch (1-2 us with OpenMP, about 55 us on
+Numba's workqueue layer): a one-thread step took 1-1.3 % longer with OpenMP, 7 % on the
+workqueue layer. Each such loop therefore has a ``serial_twin``, the same Python function
+compiled without threads (prange runs as range), which the step calls when Numba has one
+thread.
 """
 
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 from numba import njit, prange
 
 from ..records import FAIL_LEFT, FAIL_NONE, FAIL_NONFINITE
+
+
+def serial_twin(parallel_loop):
+    """The function of a ``parallel=True`` dispatcher compiled again without threads. A copy
+    under a name of its own (``<name>_serial``), since Numba's cache names a function's
+    compiled code after its qualified name and would mix the two versions up."""
+    fn = parallel_loop.py_func
+    twin = types.FunctionType(fn.__code__, fn.__globals__, f"{fn.__name__}_serial",
+                              fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = f"{fn.__qualname__}_serial"
+    twin.__doc__ = fn.__doc__
+    return njit(cache=True)(twin)
 
 
 @njit(cache=True, inline="always")
@@ -68,3 +87,6 @@ def minimum_of(values: np.ndarray, n: int) -> float:
     for i in prange(n):
         least = min(least, values[i])
     return least
+
+
+minimum_of_serial = serial_twin(minimum_of)
