@@ -83,3 +83,34 @@ def test_a_second_checkout_of_the_same_sources_reuses_the_compiled_code(tmp_path
         hits.append(int(out.stdout.split()[-1]))
     assert hits == [0, 1], f"cache hits of the probe: first copy {hits[0]}, second {hits[1]}"
     assert (cache / "sphcore").is_dir()  # filed by package-relative path, not absolute path
+
+
+RUN_BOTH_SCHEMES = """
+from sphcore.cavity.case import initial_particles
+from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.schemes import get_scheme, paper_stepping, tvf_stepping
+from sphcore.solver.loop import simulate
+
+for name, params in (("paper", SchemeParams(steps=3)), ("tvf", TVFParams(steps=3))):
+    for threads in (1, 2):  # the serial twins and the parallel loops
+        simulate(initial_particles(CaseSpec("random", 10), params), get_scheme(name), params,
+                 threads=threads, progress=False)
+stats = [paper_stepping.advance.stats, tvf_stepping.advance.stats]
+print(sum(sum(s.cache_hits.values()) for s in stats),
+      sum(sum(s.cache_misses.values()) for s in stats))
+"""
+
+
+def test_both_schemes_time_stepping_loads_from_the_cache_in_the_next_process(
+        tmp_path: Path) -> None:
+    # Anything in the compiled step that Numba cannot cache (a thread count read inside it
+    # is one: a dynamic global) would have every job compile the solver again, for seconds.
+    env = {"NUMBA_CACHE_DIR": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    counts = []
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-c", RUN_BOTH_SCHEMES], capture_output=True,
+                             text=True, env=env, timeout=900, check=True)
+        counts.append([int(v) for v in out.stdout.split()[-2:]])
+    (hits1, misses1), (hits2, misses2) = counts
+    assert hits1 == 0 and misses1 == 2  # compiled once per scheme
+    assert (hits2, misses2) == (2, 0), f"second process: {hits2} cache hits, {misses2} misses"
