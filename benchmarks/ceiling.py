@@ -312,12 +312,19 @@ def check(run) -> None:
     assert np.abs((mass * v1).sum(0) - p0).max() < 1e-14, "momentum must be conserved"
 
 
-def timed(run, n: int, steps: int, repeats: int) -> float:
-    """Best particle-steps per second of ``run`` over repeats, a disturbed box of n^2."""
+def spun_up_box(run, n: int):
+    """``run`` checked (check), and a disturbed box of n^2 after 50 of its steps (which also
+    compile it): x, v, rho, spacing d [m], mass and dt [s]."""
     check(run)
     x, v, rho, d, mass = box_state(n, 0.2)
     dt = 0.1 * d / SOUND
-    x, v, rho = run(x, v, rho, 50, 1.0, d, mass, dt)  # spin-up
+    x, v, rho = run(x, v, rho, 50, 1.0, d, mass, dt)
+    return x, v, rho, d, mass, dt
+
+
+def timed(run, n: int, steps: int, repeats: int) -> float:
+    """Best particle-steps per second of ``run`` over repeats, a disturbed box of n^2."""
+    x, v, rho, d, mass, dt = spun_up_box(run, n)
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -50,11 +50,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # throughput, ceiling beside it
 
+import throughput  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
 from sphcore.cavity.case import cavity_particles  # noqa: E402
 from sphcore.cavity.layouts import fluid_layout  # noqa: E402
-from sphcore.params import CaseSpec, SchemeParams, TVFParams  # noqa: E402
+from sphcore.params import CaseSpec  # noqa: E402
 from sphcore.post.statistics import Interval, ratio_interval  # noqa: E402
 from sphcore.records import HISTORY_FIELDS  # noqa: E402
 from sphcore.schemes import get_scheme  # noqa: E402
@@ -124,19 +125,10 @@ def timed_windows(run: Callable[[object], float], sides: tuple, windows: int,
     return times
 
 
-def case_params(scheme: str, n: int, steps: int):
-    """The run parameters throughput.py uses: the paper's dt (or a stable one at 160^2 and
-    finer), tvf's automatic c0 and dt."""
-    if scheme == "paper":
-        h = 1e-3 / n
-        return SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
-    return TVFParams(steps=steps)
-
-
 def spun_up(scheme: str, n: int, distribution: str):
     """The case's particles after 1000 steps (two threads: the same bits as one), and its
     run parameters; the flow's steady state is what a study pays for."""
-    params = case_params(scheme, n, 1000)
+    params = throughput.case_params(scheme, n, 1000)
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
     warm = simulate(start, get_scheme(scheme), params, threads=2, progress=False)
     return warm.particles, params
@@ -199,14 +191,10 @@ def thread_speedup(scheme: str, n: int, distribution: str, windows: int,
 def ceiling_fraction(scheme: str, distribution: str, windows: int, repeats: int) -> dict:
     """A scheme at 80^2 on one thread over the tuned ceiling kernel, paired by window."""
     import ceiling
-    import throughput
 
     numba.set_num_threads(1)
     kernel = ceiling.compiled_rows(False)
-    ceiling.check(kernel)
-    x, v, rho, d, mass = ceiling.box_state(84, 0.2)
-    dt = 0.1 * d / ceiling.SOUND
-    x, v, rho = kernel(x, v, rho, 50, 1.0, d, mass, dt)  # spin-up, and the compile
+    x, v, rho, d, mass, dt = ceiling.spun_up_box(kernel, 84)
     state, params = spun_up(scheme, 80, distribution)
     steps = steps_for(state, params, scheme)
     kernel_steps = max(10, round(SECONDS_PER_SIDE * 7e6 / x.shape[0]))  # ~7 M/s here

@@ -46,14 +46,18 @@ def simulate(state, params, **kwargs):
     return run_scheme(state, get_scheme(params.scheme), params, **kwargs)
 
 
+def case_params(scheme: str, n: int, steps: int):
+    """A benchmark case's run parameters: for `paper` the paper's dt, or a stable one where it
+    exceeds the viscous limit (160^2 and finer); for `tvf` its automatic c0 and dt."""
+    if scheme == "paper":
+        h = 1e-3 / n
+        return SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
+    return TVFParams(steps=steps)
+
+
 def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
             repeats: int) -> dict:
-    h = 1e-3 / n
-    if scheme == "paper":
-        # the paper's dt, or a stable one where it exceeds the viscous limit (160^2 and finer)
-        params = SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
-    else:
-        params = TVFParams(steps=steps)  # auto c0 and dt
+    params = case_params(scheme, n, steps)
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
     # spin the flow up first: the steady state, not the first steps, is what a study pays for
     warm = simulate(start, params, steps=min(1000, 10 * steps), threads=threads, progress=False)

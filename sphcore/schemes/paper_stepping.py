@@ -13,9 +13,27 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..records import FAIL_NONE, H_DMIN, H_KE, H_RHO_MAX, H_RHO_MIN, H_VMAX
-from ..solver.particle_loops import first_failure, ordered_sum, serial_twin, step_failure
+from ..records import FAIL_NONE
+from ..solver.particle_loops import (
+    copy_pair,
+    first_failure,
+    record_history,
+    serial_twin,
+    step_failure,
+)
 from .paper_equations import evaluate
+
+
+@njit(cache=True, inline="always")
+def copy_state(i, n_fluid, x, v, e, rho, p, to_x, to_v, to_e, to_rho, to_p) -> None:
+    """Particle i's rho and p, and for a fluid particle x, v and e, into the to_ arrays: the
+    state kept before a step, and put back when it fails."""
+    to_rho[i] = rho[i]
+    to_p[i] = p[i]
+    if i < n_fluid:
+        copy_pair(x, to_x, i)
+        copy_pair(v, to_v, i)
+        to_e[i] = e[i]
 
 
 @njit(cache=True, parallel=True)
@@ -24,19 +42,12 @@ def keep_and_predict(x, v, e, rho, p, a, half, n_fluid, keep_x, keep_v, keep_e, 
     """The state before the step (restored if it fails) and the predicted velocities
     vv = v + half a of the fluid, v of the walls [m/s] (half = 0 at the first step)."""
     for i in prange(rho.shape[0]):
-        keep_rho[i] = rho[i]
-        keep_p[i] = p[i]
+        copy_state(i, n_fluid, x, v, e, rho, p, keep_x, keep_v, keep_e, keep_rho, keep_p)
         if i < n_fluid:
-            keep_x[i, 0] = x[i, 0]
-            keep_x[i, 1] = x[i, 1]
-            keep_v[i, 0] = v[i, 0]
-            keep_v[i, 1] = v[i, 1]
-            keep_e[i] = e[i]
             vv[i, 0] = v[i, 0] + half * a[i, 0]
             vv[i, 1] = v[i, 1] + half * a[i, 1]
         else:
-            vv[i, 0] = v[i, 0]
-            vv[i, 1] = v[i, 1]
+            copy_pair(v, vv, i)
 
 
 @njit(cache=True, parallel=True)
@@ -71,14 +82,7 @@ def kick_drift(x, v, e, a, av, de, mass, rho, kick, dt, n_fluid, length, codes, 
 def restore(x, v, e, rho, p, n_fluid, keep_x, keep_v, keep_e, keep_rho, keep_p):
     """The state keep_and_predict kept, back in place (a failed step undone)."""
     for i in prange(rho.shape[0]):
-        rho[i] = keep_rho[i]
-        p[i] = keep_p[i]
-        if i < n_fluid:
-            x[i, 0] = keep_x[i, 0]
-            x[i, 1] = keep_x[i, 1]
-            v[i, 0] = keep_v[i, 0]
-            v[i, 1] = keep_v[i, 1]
-            e[i] = keep_e[i]
+        copy_state(i, n_fluid, keep_x, keep_v, keep_e, keep_rho, keep_p, x, v, e, rho, p)
 
 
 keep_and_predict_serial = serial_twin(keep_and_predict)
@@ -132,9 +136,5 @@ def advance(k_, x, v, rho, p, e, mass, a, av, de, eps, first, nsteps, hist, rows
                 restore_serial(x, v, e, rho, p, n_fluid, keep_x, keep_v, keep_e, keep_rho,
                                keep_p)
             return s, code, bad, rows, pairs
-        hist[s, H_KE] = ordered_sum(ke_terms)
-        hist[s, H_VMAX] = vmax
-        hist[s, H_RHO_MIN] = rmin
-        hist[s, H_RHO_MAX] = rmax
-        hist[s, H_DMIN] = dmin
+        record_history(hist, s, ke_terms, vmax, rmin, rmax, dmin)
     return nsteps, FAIL_NONE, -1, rows, pairs

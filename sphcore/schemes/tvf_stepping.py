@@ -13,17 +13,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..records import (
-    FAIL_NONE,
-    FAIL_NONFINITE,
-    H_DMIN,
-    H_IN_WALLS,
-    H_KE,
-    H_RHO_MAX,
-    H_RHO_MIN,
-    H_VMAX,
+from ..records import FAIL_NONE, FAIL_NONFINITE, H_IN_WALLS
+from ..solver.particle_loops import (
+    copy_pair,
+    first_failure,
+    position_failure,
+    record_history,
+    serial_twin,
 )
-from ..solver.particle_loops import first_failure, ordered_sum, position_failure, serial_twin
 from .tvf_equations import evaluate
 
 
@@ -33,12 +30,9 @@ def kick_drift(x, u, ut, a, ab, half, dt, nf, lo, hi, x_keep, u_keep, ut_keep, c
     u += half a, transport velocity ut = u + half ab [m/s], drift x += dt ut [m]; each
     particle's position_failure (outside [lo, hi]^2 or not finite) in codes."""
     for i in prange(nf):
-        x_keep[i, 0] = x[i, 0]
-        x_keep[i, 1] = x[i, 1]
-        u_keep[i, 0] = u[i, 0]
-        u_keep[i, 1] = u[i, 1]
-        ut_keep[i, 0] = ut[i, 0]
-        ut_keep[i, 1] = ut[i, 1]
+        copy_pair(x, x_keep, i)
+        copy_pair(u, u_keep, i)
+        copy_pair(ut, ut_keep, i)
         u[i, 0] += half * a[i, 0]  # 1. kick
         u[i, 1] += half * a[i, 1]
         ut[i, 0] = u[i, 0] + half * ab[i, 0]  # 2. transport velocity
@@ -77,12 +71,9 @@ def kick(x, u, a, rho, mass, half, nf, length, codes, ke_terms):
 def restore(x, u, ut, nf, x_keep, u_keep, ut_keep):
     """The fluid's x, u, ut as kick_drift kept them (a failed step undone)."""
     for i in prange(nf):
-        x[i, 0] = x_keep[i, 0]
-        x[i, 1] = x_keep[i, 1]
-        u[i, 0] = u_keep[i, 0]
-        u[i, 1] = u_keep[i, 1]
-        ut[i, 0] = ut_keep[i, 0]
-        ut[i, 1] = ut_keep[i, 1]
+        copy_pair(x_keep, x, i)
+        copy_pair(u_keep, u, i)
+        copy_pair(ut_keep, ut, i)
 
 
 kick_drift_serial = serial_twin(kick_drift)
@@ -135,10 +126,6 @@ def advance(k_, x, u, ut, rho, p, mass, a, ab, first, nsteps, hist, rows, pairs,
             else:
                 restore_serial(x, u, ut, nf, x_keep, u_keep, ut_keep)
             return s, code, bad, rows, pairs
-        hist[s, H_KE] = ordered_sum(ke_terms)
-        hist[s, H_VMAX] = vmax
-        hist[s, H_RHO_MIN] = rmin
-        hist[s, H_RHO_MAX] = rmax
-        hist[s, H_DMIN] = d
+        record_history(hist, s, ke_terms, vmax, rmin, rmax, d)
         hist[s, H_IN_WALLS] = inside_walls
     return nsteps, FAIL_NONE, -1, rows, pairs

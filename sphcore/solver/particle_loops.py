@@ -26,7 +26,16 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..records import FAIL_LEFT, FAIL_NONE, FAIL_NONFINITE
+from ..records import (
+    FAIL_LEFT,
+    FAIL_NONE,
+    FAIL_NONFINITE,
+    H_DMIN,
+    H_KE,
+    H_RHO_MAX,
+    H_RHO_MIN,
+    H_VMAX,
+)
 
 
 def serial_twin(parallel_loop):
@@ -69,6 +78,26 @@ def first_failure(codes: np.ndarray) -> tuple[int, int]:
         if codes[i] != FAIL_NONE:
             return codes[i], i
     return FAIL_NONE, -1
+
+
+@njit(cache=True, inline="always")
+def copy_pair(src: np.ndarray, dst: np.ndarray, i: int) -> None:
+    """dst[i] = src[i] for an (N, 2) array (a position or velocity)."""
+    dst[i, 0] = src[i, 0]
+    dst[i, 1] = src[i, 1]
+
+
+@njit(cache=True)
+def record_history(hist: np.ndarray, s: int, ke_terms: np.ndarray, vmax: float, rmin: float,
+                   rmax: float, dmin: float) -> None:
+    """Row s of a run's history: the kinetic energy [J/m] summed in particle order from its
+    per-particle terms, the largest speed [m/s], the density range [kg/m^3] and the least
+    fluid-fluid distance [m]."""
+    hist[s, H_KE] = ordered_sum(ke_terms)
+    hist[s, H_VMAX] = vmax
+    hist[s, H_RHO_MIN] = rmin
+    hist[s, H_RHO_MAX] = rmax
+    hist[s, H_DMIN] = dmin
 
 
 @njit(cache=True)
