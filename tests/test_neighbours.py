@@ -245,3 +245,49 @@ def test_nearest_fluid_neighbour_is_the_brute_force_minimum(scheme_name: str) ->
     assert np.isinf(want[7:11]).all() and (want[11] == 0.0) == (scheme_name == "paper")
     assert rows.ncand[8] == 1 and rows.ncand[9] == rows.ncand[10] == 1
     np.testing.assert_array_equal(dmin[:n_fluid], want)
+
+
+def _density_pairs(scheme_name: str, stepper, skin: float) -> dict[str, np.ndarray]:
+    """The scheme's density pass at the stepper's positions on candidate rows of radius
+    support + ``skin`` h: each row's pairs (j, W, F in row order) and the densities."""
+    from sphcore.schemes import paper_equations, tvf_equations
+    from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
+
+    s, k_ = stepper.state, stepper.k
+    n = s.x.shape[0]
+    support = (2.0 if scheme_name == "paper" else 3.0) * k_.h
+    rows = refresh_verlet_rows(s.x, k_.n_fluid, support, skin * k_.h, new_verlet_rows(n, 16),
+                               False)
+    nbr, cnt, w, f = new_pair_rows(n, rows.cand.shape[0])
+    rho, p, dmin, vol = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)  # tvf: fluid rho
+    width = row_width(rows)
+    if scheme_name == "paper":
+        vol_old = s.mass / s.rho
+        paper_equations.summation_density(s.x, rows.cand, rows.ncand, rows.start, width, k_.h,
+                                          k_.n_fluid, s.mass, vol_old, k_.c, rho, p, vol, dmin,
+                                          nbr, cnt, w, f)
+    else:
+        tvf_equations.density_pass(s.x, rows.cand, rows.ncand, rows.start, width, k_.h,
+                                   k_.n_fluid, k_.mass, k_.c0, k_.rho0, vol, rho, p, dmin, nbr,
+                                   cnt, w, f)
+    rows_of = [slice(rows.start[i], rows.start[i] + cnt[i]) for i in range(n)]
+    return {"candidates": rows.ncand.copy(), "rho": rho, "dmin": dmin,
+            "j": np.concatenate([nbr[r] for r in rows_of]),
+            "w": np.concatenate([w[r] for r in rows_of]),
+            "f": np.concatenate([f[r] for r in rows_of]), "cnt": cnt.copy()}
+
+
+@pytest.mark.parametrize("scheme_name, steps", [("paper", 300), ("tvf", 30)])
+def test_the_skin_changes_the_candidates_but_not_the_pairs_or_their_order(scheme_name: str,
+                                                                          steps: int) -> None:
+    """The Verlet skin is a speed setting only (benchmarks/limits.py times it): candidate
+    rows of radius support + 0.02h and support + 0.6h, at positions a random start has
+    disordered, give the density pass the same pairs in the same order, so the same W, F and
+    densities bit for bit, while the rows themselves differ."""
+    _, stepper, _ = _stepper(scheme_name)
+    _advance(stepper, True, steps)
+    tight = _density_pairs(scheme_name, stepper, 0.02)
+    wide = _density_pairs(scheme_name, stepper, 0.6)
+    assert wide["candidates"].sum() > 1.3 * tight["candidates"].sum()
+    for key in ("cnt", "j", "w", "f", "rho", "dmin"):
+        np.testing.assert_array_equal(tight[key], wide[key], err_msg=key)
