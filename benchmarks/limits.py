@@ -52,16 +52,25 @@ def _compiled(fn, fastmath) -> Callable:
     return njit(parallel=True, fastmath=fastmath)(fn.py_func)
 
 
+def in_cell_order(scheme: str, state):
+    """The particles in the cell order a run puts them in (and paired_speed times them in):
+    a state spun up by ``simulate`` comes back in the layout's order."""
+    from sphcore.schemes import get_scheme
+    from sphcore.solver.loop import spatial_order
+
+    return state.take(spatial_order(state, get_scheme(scheme).KERNEL_SUPPORT * state.h))
+
+
 def pass_calls(scheme: str, state, params, fastmath) -> tuple[dict[str, Callable[[], None]],
                                                                 dict[str, np.ndarray], dict]:
-    """The scheme's large passes at ``state`` as argument-free calls, compiled with
-    ``fastmath`` (False: the solver's IEEE form) at their first call; the arrays they write;
-    and the compiled passes by name. Each call reads only what the calls before it wrote, so
-    repeating one gives the same output."""
+    """The scheme's large passes at ``state`` (in_cell_order) as argument-free calls,
+    compiled with ``fastmath`` (False: the solver's IEEE form) at their first call; the
+    arrays they write; and the compiled passes by name. Each call reads only what the calls
+    before it wrote, so repeating one gives the same output."""
     from sphcore.schemes import get_scheme
     from sphcore.solver.neighbours import row_width
 
-    st = get_scheme(scheme).Stepper(state, params)
+    st = get_scheme(scheme).Stepper(in_cell_order(scheme, state), params)
     s, k_ = st.state, st.k
     rho, p = s.rho.copy(), s.p.copy()  # the evaluation and passes write these, not the state's
     if scheme == "paper":
@@ -126,8 +135,8 @@ def time_forms(scheme: str, n: int, distribution: str, forms: list[str], windows
     import numba
     import paired_speed
 
-    numba.set_num_threads(1)
     state, params = paired_speed.spun_up(scheme, n, distribution)
+    numba.set_num_threads(1)  # after the spin-up, which runs on two threads
     calls = {form: pass_calls(scheme, state, params, FORMS[form])[0] for form in forms}
     sides = tuple((form, name) for form in forms for name in PASSES[scheme])
     times = paired_speed.timed_windows(lambda side: best_seconds(calls[side[0]][side[1]],

@@ -42,7 +42,7 @@ def test_the_forms_do_the_solvers_work(limits) -> None:
 
     state, params = paired_speed.spun_up("paper", 20, "random")
     ieee = _outputs(limits, state, params, False)
-    solver = get_scheme("paper").Stepper(state.take(np.arange(state.n_total)), params)
+    solver = get_scheme("paper").Stepper(limits.in_cell_order("paper", state), params)
     solver.advance(True, 1, np.full((1, len(HISTORY_FIELDS)), np.nan))  # one evaluation first
     # the solver's first step evaluates at the state's x and v (v_pred = v^0 there); the
     # copies start from nan outputs, so each value compared is one a copy wrote
