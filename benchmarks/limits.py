@@ -118,15 +118,11 @@ def pass_calls(scheme: str, state, params, fastmath) -> tuple[dict[str, Callable
     return calls, {"rho": rho, "a": st.a, "ab": st.ab}, {"density": d, "accelerations": acc}
 
 
-def best_seconds(call: Callable[[], None], repeats: int) -> float:
-    """The best of ``repeats`` timed calls [s], after one untimed call."""
+def call_seconds(call: Callable[[], None]) -> float:
+    """One timed call [s]."""
+    t0 = time.perf_counter()
     call()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return time.perf_counter() - t0
 
 
 def time_forms(scheme: str, n: int, distribution: str, forms: list[str], windows: int,
@@ -139,9 +135,10 @@ def time_forms(scheme: str, n: int, distribution: str, forms: list[str], windows
     numba.set_num_threads(1)  # after the spin-up, which runs on two threads
     calls = {form: pass_calls(scheme, state, params, FORMS[form])[0] for form in forms}
     sides = tuple((form, name) for form in forms for name in PASSES[scheme])
-    times = paired_speed.timed_windows(lambda side: best_seconds(calls[side[0]][side[1]],
-                                                                 repeats),
-                                       sides, windows, 1)
+    for form, name in sides:  # compile, in pass order (each reads what the one before wrote)
+        calls[form][name]()
+    times = paired_speed.timed_windows(lambda side: call_seconds(calls[side[0]][side[1]]),
+                                       sides, windows, repeats)
     return {form: {name: 1e6 * min(times[(form, name)]) for name in PASSES[scheme]}
             for form in forms}
 
@@ -169,9 +166,11 @@ def time_gathers(cpu: str, n: int, distribution: str, rounds: int, repeats: int,
     subprocesses: each CPU's best over the rounds [us], and its strain-pass gathers."""
     sides = {"native": {"NUMBA_CACHE_DIR": str(caches / "native")},
              cpu: {"NUMBA_CACHE_DIR": str(caches / cpu), "NUMBA_CPU_NAME": cpu}}
+    import paired_speed
+
     best: dict[str, dict] = {}
-    for r in range(rounds):
-        for side in (list(sides) if r % 2 == 0 else list(sides)[::-1]):
+    for order in paired_speed.window_orders(tuple(sides), rounds):
+        for side in order:
             got = _subprocess(["--_passes", str(n), distribution, str(repeats)], sides[side])
             mine = best.setdefault(side, {"gathers": got.pop("gathers")})
             for key, us in got.items():
@@ -193,17 +192,14 @@ def run_at_skin(scheme: str, n: int, distribution: str, skin: float) -> dict:
     from sphcore.params import CaseSpec, TVFParams
     from sphcore.records import HISTORY_FIELDS
     from sphcore.schemes import get_scheme
-    from sphcore.solver.loop import simulate
 
     params = throughput.case_params(scheme, n, 7500) if scheme == "paper" else TVFParams()
-    module = get_scheme(scheme)
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
-    simulate(start, module, params, steps=2, progress=False)  # compile first
+    throughput.simulate(start, params, steps=2, progress=False)  # compile first
     t0 = time.perf_counter()
-    result = simulate(start, module, params, progress=False)
+    end = throughput.simulate(start, params, progress=False).particles
     wall = time.perf_counter() - t0
-    end = result.particles
-    stepper = module.Stepper(end, params)
+    stepper = get_scheme(scheme).Stepper(end, params)
     digest = hashlib.sha256(end.x.tobytes() + end.v.tobytes()).hexdigest()[:16]
     stepper.advance(True, 1, np.full((1, len(HISTORY_FIELDS)), np.nan))  # rows at the end
     return {"wall": wall, "candidates": float(stepper.rows.ncand.mean()), "digest": digest}
@@ -213,11 +209,13 @@ def time_skins(schemes: list[str], n: int, distribution: str, skins: list[float]
                caches: Path) -> dict[str, dict[float, dict]]:
     """Whole runs per scheme and skin, alternately, each in a fresh process: the best wall
     time [s], candidates per particle and the digest, which must be the same at every skin."""
+    import paired_speed
+
     out: dict[str, dict[float, dict]] = {}
     for scheme in schemes:
         got: dict[float, dict] = {}
-        for r in range(rounds):
-            for skin in (skins if r % 2 == 0 else skins[::-1]):
+        for order in paired_speed.window_orders(tuple(skins), rounds):
+            for skin in order:
                 res = _subprocess(["--_skin", scheme, str(n), distribution, str(skin)],
                                   {"NUMBA_CACHE_DIR": str(caches / f"skin{skin}")})
                 prev = got.setdefault(skin, res)
