@@ -36,9 +36,9 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff check .
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/ceiling.py
-	$(BIN)/python benchmarks/throughput.py
-	$(BIN)/python benchmarks/paired_speed.py
+	$(BIN)/python -m benchmarks.ceiling
+	$(BIN)/python -m benchmarks.throughput
+	$(BIN)/python -m benchmarks.paired_speed
 
 sensitivity: $(STAMP)
 	$(BIN)/snakemake -j$(JOBS) sensitivity

@@ -25,7 +25,7 @@ numerics:
   snapshots: 10            # equally spaced snapshots (x, v, rho, p) stored per run, the last at
                            # the end (0: none)
   history_every: 1         # time-history sampling [steps]
-  paper:                   # the book's shear-cavity solver as docs/formulation.md states it
+  paper:                   # the book's shear-cavity solver as docs/schemes/paper.md states it
     sound_speed: 0.01      # c in p = c^2 rho [m/s] (no reference pressure: a uniform 0.1 Pa)
     dt: 2.0e-5             # time step [s]
     steps: 7500            # time steps (t_end = steps * dt = 0.15 s) ...

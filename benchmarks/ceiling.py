@@ -351,4 +351,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

@@ -14,8 +14,8 @@ Measures (best of ``repeats``, seconds of wall time):
   ``repeats`` each, so they need not add up to the total): importing NumPy and h5py,
   importing Numba, sphcore's modules, Numba's type registries at the first dispatch, the
   rest (the cache load, the layout, one step, writing) and the exit; then the same body
-  ended with the shutdown's garbage collections (sphcore.process_exit), and with Numba's
-  registries importing SciPy's BLAS to check that it is there (sphcore.blas_probe), both of
+  ended with the shutdown's garbage collections (sphcore.runtime.process_exit), and with Numba's
+  registries importing SciPy's BLAS to check that it is there (sphcore.runtime.blas_probe), both of
   which the job scripts skip;
 - ``fields``, an 80^2 case of a finished study (``--study``): the whole fields step (imports,
   reading the run and the reference, interpolation of every stored state, writing), ended
@@ -34,13 +34,11 @@ import time
 from pathlib import Path
 
 FIELDS = """
-from sphcore.blas_probe import skip_numba_blas_probe
-from sphcore.process_exit import skip_final_collections
-skip_final_collections()
-skip_numba_blas_probe()
+from sphcore.runtime import configure
+configure()
 import sys, tempfile
 from pathlib import Path
-from sphcore.io import read_run_or_quarantine
+from sphcore.files.runs import read_run_or_quarantine
 from sphcore.post.config import PostConfig
 from sphcore.post.fields import process_case
 from sphcore.reference import load_reference
@@ -57,20 +55,22 @@ import time
 t0 = time.perf_counter()
 import numpy, h5py
 t1 = time.perf_counter()
+from sphcore.runtime.numba_cache import use_keyed_cache
+use_keyed_cache()  # the job scripts' compiled-code cache (sphcore.runtime.configure)
 import numba
 t2 = time.perf_counter()
 import sys
-from sphcore.blas_probe import skip_numba_blas_probe
-from sphcore.process_exit import skip_final_collections
+from sphcore.runtime.blas_probe import skip_numba_blas_probe
+from sphcore.runtime.process_exit import skip_final_collections
 # as the job scripts do (workflow/scripts/_repo_path.py), unless told otherwise
 if "collect" not in sys.argv[3]:
     skip_final_collections()
 if "probe" not in sys.argv[3]:
     skip_numba_blas_probe()
 from sphcore.cavity.case import run_case
-from sphcore.params import params_from_dict
-from sphcore.study import CaseSpec
-from sphcore.xdmf import write_xdmf
+from sphcore.schemes import params_from_dict
+from sphcore.study.config import CaseSpec
+from sphcore.files.xdmf import write_xdmf
 from sphcore.schemes import get_scheme
 get_scheme(sys.argv[1])
 t3 = time.perf_counter()
@@ -157,4 +157,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

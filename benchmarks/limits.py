@@ -39,8 +39,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # paired_speed, throughput beside it
-
 FORMS = {"ieee": False, "contract": {"contract"}, "reassoc": {"contract", "reassoc"}}
 PASSES = {"paper": ("density", "strain", "forces"), "tvf": ("density", "accelerations")}
 
@@ -74,7 +72,7 @@ def pass_calls(scheme: str, state, params, fastmath) -> tuple[dict[str, Callable
     s, k_ = st.state, st.k
     rho, p = s.rho.copy(), s.p.copy()  # the evaluation and passes write these, not the state's
     if scheme == "paper":
-        from sphcore.schemes import paper_equations as eq
+        from sphcore.schemes.paper import equations as eq
 
         # one solver evaluation builds the rows and the inputs of the passes (the volumes of
         # the densities before it) exactly as the state's next evaluation would
@@ -99,7 +97,7 @@ def pass_calls(scheme: str, state, params, fastmath) -> tuple[dict[str, Callable
         }
         return (calls, {"rho": rho, "eps": st.eps, "a": st.a, "av": st.av, "de": st.de},
                 {"density": d, "strain": sr, "forces": fr})
-    from sphcore.schemes import tvf_equations as eq
+    from sphcore.schemes.tvf import equations as eq
 
     st.rows, st.pairs, _ = eq.evaluate(k_, s.x, s.v, st.ut, s.v, rho, p, st.rows, st.pairs,
                                        st.vol, st.dmin, st.u_ghost, st.stress, st.a, st.ab, False)
@@ -129,7 +127,8 @@ def time_forms(scheme: str, n: int, distribution: str, forms: list[str], windows
                repeats: int) -> dict[str, dict[str, float]]:
     """Best time of each pass in each form over alternating windows [us]."""
     import numba
-    import paired_speed
+
+    from benchmarks import paired_speed
 
     state, params = paired_speed.spun_up(scheme, n, distribution)
     numba.set_num_threads(1)  # after the spin-up, which runs on two threads
@@ -146,7 +145,7 @@ def time_forms(scheme: str, n: int, distribution: str, forms: list[str], windows
 def strain_gathers() -> int:
     """Vector gather instructions in the `paper` strain pass as compiled for this process's
     CPU (NUMBA_CPU_NAME when set), compiled on a small case."""
-    import paired_speed
+    from benchmarks import paired_speed
 
     calls, _, passes = pass_calls("paper", *paired_speed.spun_up("paper", 20, "regular"), False)
     calls["density"]()
@@ -155,8 +154,9 @@ def strain_gathers() -> int:
 
 
 def _subprocess(args: list[str], env: dict[str, str]) -> dict:
-    out = subprocess.run([sys.executable, __file__, *args], env={**os.environ, **env},
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-m", "benchmarks.limits", *args],
+                         env={**os.environ, **env}, capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -166,7 +166,7 @@ def time_gathers(cpu: str, n: int, distribution: str, rounds: int, repeats: int,
     subprocesses: each CPU's best over the rounds [us], and its strain-pass gathers."""
     sides = {"native": {"NUMBA_CACHE_DIR": str(caches / "native")},
              cpu: {"NUMBA_CACHE_DIR": str(caches / cpu), "NUMBA_CPU_NAME": cpu}}
-    import paired_speed
+    from benchmarks import paired_speed
 
     best: dict[str, dict] = {}
     for order in paired_speed.window_orders(tuple(sides), rounds):
@@ -181,17 +181,18 @@ def time_gathers(cpu: str, n: int, distribution: str, rounds: int, repeats: int,
 def run_at_skin(scheme: str, n: int, distribution: str, skin: float) -> dict:
     """One whole run at Verlet skin ``skin`` [h] in this process (call before anything is
     compiled): wall time [s], candidates per particle at the end, digest of the final x, v."""
-    from sphcore.schemes import paper_equations, tvf_equations
+    from sphcore.schemes.paper import equations as paper_equations
+    from sphcore.schemes.tvf import equations as tvf_equations
 
     paper_equations.SKIN = skin  # frozen into the solver when it compiles, below
     tvf_equations.SKIN = skin
-    import throughput
-
+    from benchmarks import throughput
     from sphcore.cavity.case import cavity_particles
     from sphcore.cavity.layouts import fluid_layout
-    from sphcore.params import CaseSpec, TVFParams
+    from sphcore.params import CaseSpec
     from sphcore.records import HISTORY_FIELDS
     from sphcore.schemes import get_scheme
+    from sphcore.schemes.tvf.params import TVFParams
 
     params = throughput.case_params(scheme, n, 7500) if scheme == "paper" else TVFParams()
     start = cavity_particles(fluid_layout(CaseSpec(distribution, n), params.length), n, params)
@@ -209,7 +210,7 @@ def time_skins(schemes: list[str], n: int, distribution: str, skins: list[float]
                caches: Path) -> dict[str, dict[float, dict]]:
     """Whole runs per scheme and skin, alternately, each in a fresh process: the best wall
     time [s], candidates per particle and the digest, which must be the same at every skin."""
-    import paired_speed
+    from benchmarks import paired_speed
 
     out: dict[str, dict[float, dict]] = {}
     for scheme in schemes:
@@ -281,4 +282,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

@@ -50,7 +50,8 @@ import numpy as np
 # a busy loop that also ends by itself once this script is gone (however it ended)
 BUSY_LOOP = "import os\nparent = os.getppid()\nwhile os.getppid() == parent: pass"
 PROBE = """\
-import sphcore, numba, numpy as np
+import sphcore.runtime, numba, numpy as np
+sphcore.runtime.configure()
 @numba.njit(parallel=True)
 def f(a):
     s = 0.0
@@ -270,4 +271,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

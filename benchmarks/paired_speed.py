@@ -40,19 +40,15 @@ import argparse
 import json
 import math
 import platform
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numba
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # throughput, ceiling beside it
-
-import throughput  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
+from benchmarks import throughput  # noqa: E402
 from sphcore.cavity.case import cavity_particles  # noqa: E402
 from sphcore.cavity.layouts import fluid_layout  # noqa: E402
 from sphcore.params import CaseSpec  # noqa: E402
@@ -190,7 +186,7 @@ def thread_speedup(scheme: str, n: int, distribution: str, windows: int,
 
 def ceiling_fraction(scheme: str, distribution: str, windows: int, repeats: int) -> dict:
     """A scheme at 80^2 on one thread over the tuned ceiling kernel, paired by window."""
-    import ceiling
+    from benchmarks import ceiling
 
     numba.set_num_threads(1)
     kernel = ceiling.compiled_rows(False)
@@ -269,4 +265,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

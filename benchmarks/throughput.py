@@ -28,9 +28,11 @@ import numpy as np
 
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.params import CaseSpec
 from sphcore.records import HISTORY_FIELDS
 from sphcore.schemes import get_scheme
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.sources import source_hash
 
@@ -51,7 +53,7 @@ def case_params(scheme: str, n: int, steps: int):
     exceeds the viscous limit (160^2 and finer); for `tvf` its automatic c0 and dt."""
     if scheme == "paper":
         h = 1e-3 / n
-        return SchemeParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
+        return PaperParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
     return TVFParams(steps=steps)
 
 
@@ -111,7 +113,7 @@ def solver_bytes(stepper) -> int:
 def tuned_ceiling() -> float:
     """This machine's tuned ceiling kernel (benchmarks/ceiling.py, IEEE, one thread, 84^2)
     [particle-steps/s]; the solver's thread count is set per measurement afterwards."""
-    import ceiling  # beside this script
+    from benchmarks import ceiling
 
     numba.set_num_threads(1)
     return ceiling.timed(ceiling.compiled_rows(False), 84, 300, 5)
@@ -174,4 +176,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

@@ -1,5 +1,6 @@
-"""The ``sphcore`` command: ``run`` (one cavity run of either scheme), ``info`` (a run file's
-summary) and ``export`` (the ParaView sidecar of a run file)."""
+"""The ``sphcore`` command: ``run`` (one cavity run of any registered scheme), ``info`` (a run
+file's summary) and ``export`` (the ParaView sidecar of a run file). Each scheme's options
+and their help come from the registry and the config schema."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .params import BOUNDARIES, DISTRIBUTIONS, PARAMS_BY_SCHEME, CaseSpec, params_from_dict
+from sphcore.params import BOUNDARIES, DISTRIBUTIONS, CaseSpec
+from sphcore.schemes import PARAMS_BY_SCHEME, REGISTRY, SCHEME_NAMES, params_from_dict
 
 PHYSICS = ("length", "lid_speed", "rho0", "eta")
 # options that are not scheme parameters (the run, not the physics)
@@ -33,8 +35,8 @@ def _int_at_least(lowest: int):
 
 def _descriptions() -> dict[str, dict[str, str]]:
     """Parameter descriptions from the config schema (the one place they are written):
-    {"physics" | "paper" | "tvf": {name: description}}."""
-    from .study import parameter_descriptions
+    {"physics" | <scheme name>: {name: description}}."""
+    from sphcore.study.config import parameter_descriptions
 
     return parameter_descriptions()
 
@@ -52,11 +54,12 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run", help="run one cavity case and write an HDF5 run file",
         description="Run one cavity case. Scheme parameters not given keep the scheme's "
-                    "defaults (the values of config.yaml); an option of the other scheme is an "
-                    "error. 'auto' (tvf) resolves per resolution, as TVF.md states.")
-    run.add_argument("--scheme", choices=sorted(PARAMS_BY_SCHEME), default="paper",
-                     help="paper: the paper's solver (docs/formulation.md); tvf: "
-                          "transport-velocity SPH (default paper)")
+                    "defaults (the values of config.yaml); an option of another scheme is an "
+                    "error. 'auto' resolves per resolution, as the scheme's document states.")
+    run.add_argument("--scheme", choices=list(REGISTRY), default=SCHEME_NAMES[0],
+                     help="; ".join(f"{s.name}: {s.summary} ({s.spec})"
+                                    for s in REGISTRY.values())
+                          + f" (default {SCHEME_NAMES[0]})")
     run.add_argument("--distribution", choices=DISTRIBUTIONS, default="regular",
                      help="initial fluid layout (default regular)")
     run.add_argument("--n", type=_int_at_least(2), default=40,
@@ -74,18 +77,17 @@ def _parser() -> argparse.ArgumentParser:
                           "with underscores); options given on the command line win")
     docs = _descriptions()
     owners = _scheme_options()
-    groups = {
-        "both": run.add_argument_group("parameters of both schemes (SI units)"),
-        "paper": run.add_argument_group("parameters of --scheme paper only"),
-        "tvf": run.add_argument_group("parameters of --scheme tvf only"),
-    }
-    for name in sorted(owners["paper"] | owners["tvf"], key=_option_order):
-        in_both = name in owners["paper"] and name in owners["tvf"]
-        group = groups["both" if in_both else ("paper" if name in owners["paper"] else "tvf")]
+    groups: dict[tuple[str, ...], argparse._ArgumentGroup] = {}
+    for name in sorted(set().union(*owners.values()), key=_option_order):
+        users = tuple(s for s in owners if name in owners[s])
+        if users not in groups:
+            title = ("parameters of every scheme (SI units)" if len(users) == len(owners) else
+                     f"parameters of --scheme {' or '.join(users)} only")
+            groups[users] = run.add_argument_group(title)
         text = docs["physics"].get(name) or "; ".join(
-            f"{s}: {docs[s][name]}" for s in ("paper", "tvf") if name in docs.get(s, {}))
-        group.add_argument(f"--{name.replace('_', '-')}", dest=name, default=None,
-                           help=text or name)
+            f"{s}: {docs[s][name]}" for s in users if name in docs.get(s, {}))
+        groups[users].add_argument(f"--{name.replace('_', '-')}", dest=name, default=None,
+                                   help=text or name)
     opts = run.add_argument_group("run options")
     opts.add_argument("--snapshot-every", type=_int_at_least(0), default=0,
                       help="store a snapshot every this many steps (default 0: none)")
@@ -114,7 +116,8 @@ def _option_order(name: str) -> tuple[int, str]:
 
 
 def _convert(cls: type, name: str, text: Any) -> Any:
-    """A command-line or --config value as the parameter's type; 'auto' is None (tvf)."""
+    """A command-line or --config value as the parameter's type; 'auto' is None (a parameter
+    that the scheme resolves per resolution)."""
     field = {f.name: f for f in dataclasses.fields(cls)}[name]
     if not isinstance(text, str):
         return text
@@ -145,13 +148,13 @@ def _scheme_params(args: argparse.Namespace) -> Any:
         if not isinstance(loaded, dict):
             raise SystemExit(f"sphcore: --config file {args.config} must hold a mapping")
         values.update(loaded)
-    for name in owners["paper"] | owners["tvf"]:
+    for name in set().union(*owners.values()):
         given = getattr(args, name)
         if given is None:
             continue
         if name not in owners[scheme]:
-            other = "tvf" if scheme == "paper" else "paper"
-            raise SystemExit(f"sphcore: --{name.replace('_', '-')} belongs to --scheme {other}; "
+            users = " or ".join(s for s in owners if name in owners[s])
+            raise SystemExit(f"sphcore: --{name.replace('_', '-')} belongs to --scheme {users}; "
                              f"the {scheme} scheme does not use it")
         values[name] = given
     if args.t_end is not None and args.steps is not None:
@@ -165,9 +168,9 @@ def _scheme_params(args: argparse.Namespace) -> Any:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .cavity.case import run_case
-    from .records import SimulationDiverged
-    from .threading_layer import slow_layer_warning
+    from sphcore.cavity.case import run_case
+    from sphcore.records import SimulationDiverged
+    from sphcore.runtime.threading_layer import slow_layer_warning
 
     params = _scheme_params(args)
     try:
@@ -193,7 +196,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from .io import read_run
+    from sphcore.files.runs import read_run
 
     try:
         data = read_run(args.file, snapshots=False)
@@ -217,7 +220,7 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from .xdmf import walls_path, write_xdmf
+    from sphcore.files.xdmf import walls_path, write_xdmf
 
     try:
         out = write_xdmf(args.xdmf)
@@ -230,11 +233,9 @@ def _export(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sphcore`` console script."""
-    from .blas_probe import skip_numba_blas_probe
-    from .process_exit import skip_final_collections
+    from sphcore.runtime import configure
 
-    skip_final_collections()
-    skip_numba_blas_probe()
+    configure()
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     return {"run": _run, "info": _info, "export": _export}[args.command](args)

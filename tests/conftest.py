@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from sphcore.params import SchemeParams
+from sphcore.runtime import configure
+from sphcore.schemes.paper.params import PaperParams
+
+# the test process runs compiled code as a job does: Numba's keyed cache (not a job's exit)
+configure(job=False)
 
 
 @pytest.fixture
-def paper_params() -> SchemeParams:
+def paper_params() -> PaperParams:
     """The paper's parameters (L = 1 mm, V = 1 mm/s, rho0 = 1000, eta = 1e-3, dt = 2e-5)."""
-    return SchemeParams()
+    return PaperParams()

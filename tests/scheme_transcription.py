@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphcore.params import SchemeParams
+from sphcore.schemes.paper.params import PaperParams
 
 
 def kernel(r: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -22,7 +22,7 @@ def kernel(r: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     return w, f
 
 
-def evaluate(x, v, rho_prev, mass, nf, h, spacing, p: SchemeParams):
+def evaluate(x, v, rho_prev, mass, nf, h, spacing, p: PaperParams):
     """(rho, pressure, a, av, de) of one evaluation at (x, v) with walls at indices >= nf."""
     n = x.shape[0]
     rho_old = rho_prev.copy()
@@ -66,7 +66,7 @@ def evaluate(x, v, rho_prev, mass, nf, h, spacing, p: SchemeParams):
     return rho, pr, a, av, de
 
 
-def leapfrog(x0, v0, mass, nf, h, spacing, p: SchemeParams, steps: int):
+def leapfrog(x0, v0, mass, nf, h, spacing, p: PaperParams, steps: int):
     """The book's leapfrog as FORMULATION states it; returns (x, v, rho, e) after ``steps``."""
     x = x0.copy()
     v = v0.copy()

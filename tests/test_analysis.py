@@ -15,9 +15,10 @@ from hypothesis import strategies as st
 from sphcore import post as A
 from sphcore.cavity.layouts import pseudorandom_layout, random_layout, regular_layout
 from sphcore.cavity.walls import line_walls as wall_particles
-from sphcore.io import RunData, read_run
-from sphcore.params import CaseSpec, SchemeParams
+from sphcore.files.runs import RunData, read_run
+from sphcore.params import CaseSpec
 from sphcore.post.study_tables import seed_summary
+from sphcore.schemes.paper.params import PaperParams
 
 
 def linear(points: np.ndarray) -> np.ndarray:
@@ -38,7 +39,7 @@ def cavity_like(points: np.ndarray) -> np.ndarray:
 
 def field_run(n: int, layout: str, field=cavity_like, seed: int = 0) -> RunData:
     """A run whose particles (fluid and wall) carry ``field`` exactly."""
-    p = SchemeParams()
+    p = PaperParams()
     length, speed = p.length, p.lid_speed
     rng = np.random.default_rng(seed)
     x = {"regular": lambda: regular_layout(n, length),
@@ -48,7 +49,8 @@ def field_run(n: int, layout: str, field=cavity_like, seed: int = 0) -> RunData:
     v = speed * field(x / length)
     mass = p.rho0 * (length / n) ** 2
     steps = 10
-    attrs = {"case_id": f"{layout}_{n}", "distribution": layout, "n": n, "seed": 1,
+    attrs = {"scheme": p.scheme, "case_id": f"{layout}_{n}", "distribution": layout, "n": n,
+             "seed": 1,
              "relaxed": False, "status": "complete", "dt": p.dt, "steps": steps,
              "steps_done": steps, "spacing": length / n, "h": length / n,
              "particle_mass": mass, "params": json.dumps(p.to_dict()), "wall_seconds": 1.0,
@@ -428,7 +430,7 @@ def tiny_run(tmp_path_factory):
     path = tmp_path_factory.mktemp("run") / "run.h5"
     from sphcore.cavity.case import run_case
 
-    run_case(CaseSpec("regular", 10), SchemeParams(steps=50), path, snapshot_every=25,
+    run_case(CaseSpec("regular", 10), PaperParams(steps=50), path, snapshot_every=25,
              progress=False)
     return path
 

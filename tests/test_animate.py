@@ -13,9 +13,11 @@ import pytest
 from PIL import Image
 
 from sphcore.cavity.case import run_case
-from sphcore.io import read_run
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.files.runs import read_run
+from sphcore.params import CaseSpec
 from sphcore.present import animate as An
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.tvf.params import TVFParams
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "workflow" / "scripts"
@@ -26,7 +28,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Real run files of 10² particles, 60 steps, snapshots every 20: paper and TVF schemes."""
     folder = tmp_path_factory.mktemp("runs")
     out = {"paper": folder / "paper.h5", "tvf": folder / "tvf.h5"}
-    run_case(CaseSpec("random", 10), SchemeParams(steps=60), out["paper"], snapshot_every=20,
+    run_case(CaseSpec("random", 10), PaperParams(steps=60), out["paper"], snapshot_every=20,
              progress=False)
     run_case(CaseSpec("random", 10), TVFParams(steps=60), out["tvf"], snapshot_every=20,
              progress=False)
@@ -150,7 +152,7 @@ def test_strip_instants_are_start_middles_and_end():
 
 def test_a_diverged_run_ends_with_its_kept_last_state(tmp_path):
     path = tmp_path / "div.h5"
-    run_case(CaseSpec("random", 10), SchemeParams(steps=60, dt=2e-3), path, snapshot_every=10,
+    run_case(CaseSpec("random", 10), PaperParams(steps=60, dt=2e-3), path, snapshot_every=10,
              progress=False, on_divergence="record")
     run = read_run(path)
     assert run.attrs["status"] == "diverged" and not run.snapshots

@@ -1,5 +1,6 @@
-"""Numba's registries load in a job process without SciPy's linear algebra (sphcore.blas_probe),
-and nothing sphcore compiles depends on what that skipped probe would have answered."""
+"""Numba's registries load in a job process without SciPy's linear algebra
+(sphcore.runtime.blas_probe), and nothing sphcore compiles depends on what that skipped
+probe would have answered."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "sphcore"
 JOB = """
 import sys
 if sys.argv[1] == "skip":
-    from sphcore.blas_probe import skip_numba_blas_probe
+    from sphcore.runtime.blas_probe import skip_numba_blas_probe
     skip_numba_blas_probe()
 import numpy as np
 from numba import njit

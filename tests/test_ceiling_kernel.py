@@ -3,19 +3,13 @@ lattice at rest stays at rest, a disturbed periodic box keeps its momentum and s
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
-
-PATH = Path(__file__).resolve().parent.parent / "benchmarks" / "ceiling.py"
 
 
 def load():
-    spec = importlib.util.spec_from_file_location("ceiling", PATH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    from benchmarks import ceiling
+
+    return ceiling
 
 
 def test_ceiling_kernel_keeps_rest_and_momentum_and_moves_the_fluid() -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 CHILD = """
 import os, sys, time
-from sphcore.solver.compile_lock import first_compile
+from sphcore.runtime.compile_lock import first_compile
 with first_compile("entry"):
     start = time.time()
     time.sleep(float(sys.argv[1]))
@@ -40,7 +40,7 @@ def test_a_second_use_in_the_same_process_does_not_wait(tmp_path: Path) -> None:
     holder = subprocess.Popen([sys.executable, "-c", CHILD, "3.0"], stdout=subprocess.PIPE,
                               text=True, env=env)
     time.sleep(1.0)  # the holder now has the lock for two more seconds
-    code = ("from sphcore.solver.compile_lock import _DONE, first_compile\n"
+    code = ("from sphcore.runtime.compile_lock import _DONE, first_compile\n"
             "import time\n_DONE.add('entry')\nt = time.time()\n"
             "with first_compile('entry'):\n    print(time.time() - t)\n")
     waited = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -59,7 +59,8 @@ def triple(x):
 """
 
 USE_PROBE = """
-import sphcore
+import sphcore.runtime
+sphcore.runtime.configure(job=False)
 from sphcore import cache_probe
 assert cache_probe.__file__.startswith(__import__("sys").argv[1]), cache_probe.__file__
 assert cache_probe.triple(2.0) == 6.0
@@ -86,16 +87,21 @@ def test_a_second_checkout_of_the_same_sources_reuses_the_compiled_code(tmp_path
 
 
 RUN_BOTH_SCHEMES = """
+import importlib
+import sphcore.runtime
+sphcore.runtime.configure(job=False)
 from sphcore.cavity.case import initial_particles
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
-from sphcore.schemes import get_scheme, paper_stepping, tvf_stepping
+from sphcore.params import CaseSpec
+from sphcore.schemes import REGISTRY, get_scheme
 from sphcore.solver.loop import simulate
 
-for name, params in (("paper", SchemeParams(steps=3)), ("tvf", TVFParams(steps=3))):
+stats = []
+for name, record in REGISTRY.items():  # every registered scheme
+    params = record.params(steps=3)
     for threads in (1, 2):  # the serial twins and the parallel loops
         simulate(initial_particles(CaseSpec("random", 10), params), get_scheme(name), params,
                  threads=threads, progress=False)
-stats = [paper_stepping.advance.stats, tvf_stepping.advance.stats]
+    stats.append(importlib.import_module(f"sphcore.schemes.{name}.stepping").advance.stats)
 print(sum(sum(s.cache_hits.values()) for s in stats),
       sum(sum(s.cache_misses.values()) for s in stats))
 """

@@ -1,4 +1,5 @@
-"""Tests of sphcore.present.figures: panel counts, labels, shared colour scales, missing panels."""
+"""Tests of sphcore.present.figures: panel counts, labels, shared colour scales, missing
+panels."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from matplotlib.figure import Figure
 from sphcore import post as A
 from sphcore.cavity.layouts import random_layout, regular_layout
 from sphcore.cavity.walls import line_walls as wall_particles
-from sphcore.present import figures as F
+from sphcore.present.figures import assemble as F
 
 GRID = (np.arange(10) + 0.5) / 10
 
@@ -175,15 +176,15 @@ def synthetic_case(distribution: str, n: int, relaxed: bool = False) -> A.CaseFi
     """CaseFields of a run whose particles carry u = y, v = 0 (no solver involved)."""
     import json
 
-    from sphcore.io import RunData
-    from sphcore.params import SchemeParams
+    from sphcore.files.runs import RunData
+    from sphcore.schemes.paper.params import PaperParams
 
-    p = SchemeParams()
+    p = PaperParams()
     x = regular_layout(n, p.length) if distribution == "regular" else random_layout(
         n, p.length, np.random.default_rng(n))
     wx, wv = wall_particles(n, p.length, p.lid_speed)
     v = np.column_stack([x[:, 1] / p.length * p.lid_speed, np.zeros(n * n)])
-    attrs = {"case_id": f"{distribution}_{n}" + ("_relaxed" if relaxed else ""),
+    attrs = {"scheme": p.scheme, "case_id": f"{distribution}_{n}" + ("_relaxed" if relaxed else ""),
              "distribution": distribution, "n": n, "seed": 1, "relaxed": relaxed,
              "status": "complete", "dt": p.dt, "steps": 3, "steps_done": 3,
              "spacing": p.length / n, "h": p.length / n,

@@ -11,13 +11,16 @@ import pytest
 
 import sphcore
 from sphcore.cavity.case import initial_particles, run_case
-from sphcore.io import read_run
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.files.runs import read_run
+from sphcore.params import CaseSpec
 from sphcore.records import SimulationDiverged
 from sphcore.reference import solve_reference
-from sphcore.schemes import get_scheme, paper
+from sphcore.schemes import get_scheme
 from sphcore.schemes import timestep_warnings as scheme_warnings
-from sphcore.schemes.paper import timestep_limits
+from sphcore.schemes.paper import scheme as paper
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.paper.scheme import timestep_limits
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.loop import simulate
 
 
@@ -26,7 +29,7 @@ def timestep_warnings(params, n):
 
 
 def test_timestep_limits_follow_the_formulas() -> None:
-    p = SchemeParams()
+    p = PaperParams()
     lim = timestep_limits(p, 40)
     h = 1e-3 / 40
     assert lim["viscous"] == pytest.approx(0.125 * h * h / 1e-6)
@@ -36,11 +39,11 @@ def test_timestep_limits_follow_the_formulas() -> None:
 
 
 def test_stability_check_flags_dt_above_viscous_limit() -> None:
-    assert timestep_warnings(SchemeParams(), 40) == []  # the paper's dt is fine at 40^2
-    warnings = timestep_warnings(SchemeParams(dt=1e-4), 40)  # viscous limit 7.8e-5 s
+    assert timestep_warnings(PaperParams(), 40) == []  # the paper's dt is fine at 40^2
+    warnings = timestep_warnings(PaperParams(dt=1e-4), 40)  # viscous limit 7.8e-5 s
     assert any("viscous" in w for w in warnings)
     # at 80^2 the paper's dt exceeds 0.125 h^2/nu = 1.95e-5 s, slightly
-    assert any("viscous" in w for w in timestep_warnings(SchemeParams(), 80))
+    assert any("viscous" in w for w in timestep_warnings(PaperParams(), 80))
 
 
 def test_absurd_dt_diverges_with_a_file_marked_diverged(tmp_path) -> None:
@@ -49,7 +52,7 @@ def test_absurd_dt_diverges_with_a_file_marked_diverged(tmp_path) -> None:
     out = tmp_path / "bad.h5"
     kept = tmp_path / "bad.diverged.h5"
     with pytest.raises(SimulationDiverged, match=f"diverged at step.*{kept}"):
-        run_case(CaseSpec("random", 20), SchemeParams(dt=5e-2, steps=50), out, progress=False)
+        run_case(CaseSpec("random", 20), PaperParams(dt=5e-2, steps=50), out, progress=False)
     assert not out.exists()
     data = read_run(kept)
     assert data.attrs["status"] == "diverged"
@@ -57,7 +60,7 @@ def test_absurd_dt_diverges_with_a_file_marked_diverged(tmp_path) -> None:
     assert np.isfinite(data.final["x"]).all()  # the last good state, not the broken one
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp leftovers
     # on_divergence = record: the run file itself, marked diverged; the stale file goes
-    run_case(CaseSpec("random", 20), SchemeParams(dt=5e-2, steps=50), out, progress=False,
+    run_case(CaseSpec("random", 20), PaperParams(dt=5e-2, steps=50), out, progress=False,
              on_divergence="record")
     assert read_run(out).attrs["status"] == "diverged"
     assert not kept.exists()
@@ -66,10 +69,10 @@ def test_absurd_dt_diverges_with_a_file_marked_diverged(tmp_path) -> None:
 def test_a_good_rerun_removes_what_a_diverged_attempt_left(tmp_path) -> None:
     out = tmp_path / "run.h5"
     with pytest.raises(SimulationDiverged):
-        run_case(CaseSpec("random", 10), SchemeParams(dt=5e-2, steps=5), out, progress=False)
+        run_case(CaseSpec("random", 10), PaperParams(dt=5e-2, steps=5), out, progress=False)
     assert (tmp_path / "run.diverged.h5").exists()
     (tmp_path / ".run.h5.tmp-999999999").write_bytes(b"half a file")  # a killed writer's
-    run_case(CaseSpec("random", 10), SchemeParams(steps=5), out, progress=False)
+    run_case(CaseSpec("random", 10), PaperParams(steps=5), out, progress=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
 
 
@@ -86,7 +89,7 @@ def flow_against_stokes(x: np.ndarray, v: np.ndarray, n: int, stokes) -> tuple[f
     same flow pattern up to a factor), and return = the least-squares amplitude
     sum u u_ref / sum u_ref^2 of the horizontal velocity of the two particle columns next to
     x = L/2 where the reference flows back (u_ref < -0.05 U): 1 is the reference strength."""
-    p = SchemeParams()
+    p = PaperParams()
     xo, u = x / p.length, v / p.lid_speed
     ref = stokes.velocity(np.clip(xo, 0.0, 1.0))
     shape = float((u * ref).sum() / np.sqrt((u * u).sum() * (ref * ref).sum()))
@@ -99,7 +102,7 @@ def flow_against_stokes(x: np.ndarray, v: np.ndarray, n: int, stokes) -> tuple[f
 @pytest.fixture(scope="module")
 def regular_40():
     """The paper's 40^2 regular run, t = 0.15 s (7500 steps of 2e-5 s)."""
-    p = SchemeParams()
+    p = PaperParams()
     result = simulate(initial_particles(CaseSpec("regular", 40), p), paper, p, progress=False)
     assert result.status == "complete"
     nf = result.particles.n_fluid
@@ -128,7 +131,7 @@ def test_short_20_cavity_run_develops_a_clockwise_vortex(tmp_path, regular_40, s
     > 0.1 of the reference) but clearly weaker than 40^2's (this code: 0.35 against 0.84), i.e.
     below the 40^2 band's lower edge 0.75."""
     steps = 7500
-    data = run_case(CaseSpec("regular", 20), SchemeParams(steps=steps), tmp_path / "r.h5",
+    data = run_case(CaseSpec("regular", 20), PaperParams(steps=steps), tmp_path / "r.h5",
                     snapshot_every=1500, progress=False)
     assert data.complete
     x = data.final["x"] / 1e-3
@@ -149,7 +152,7 @@ def test_short_20_cavity_run_develops_a_clockwise_vortex(tmp_path, regular_40, s
 
 
 def test_same_seed_same_run(tmp_path) -> None:
-    p = SchemeParams(steps=100)
+    p = PaperParams(steps=100)
     a = run_case(CaseSpec("random", 20, seed=9), p, tmp_path / "a.h5", progress=False)
     b = run_case(CaseSpec("random", 20, seed=9), p, tmp_path / "b.h5", progress=False)
     for key in ("x", "v", "rho"):
@@ -166,14 +169,14 @@ HISTORY_UNITS = {"time": "s", "kinetic_energy": "J/m", "max_speed": "m/s", "rho_
 
 
 def test_run_file_layout(tmp_path) -> None:
-    """Every field of the run-file contract (README "Run files", sphcore.io) for a pseudo-random
-    10^2 paper run of 20 steps, snapshots every 10 and history every 5 steps, each checked
-    against what it means, not against what the code happened to write."""
+    """Every field of the run-file contract (README "Run files", sphcore.files.runs) for a
+    pseudo-random 10^2 paper run of 20 steps, snapshots every 10 and history every 5 steps,
+    each checked against what it means, not against what the code happened to write."""
     n, steps, dt, length, speed, rho0 = 10, 20, 2e-5, 1e-3, 1e-3, 1000.0
     d = length / n
     out = tmp_path / "run.h5"
     t0 = datetime.datetime.now(datetime.UTC)
-    run_case(CaseSpec("pseudorandom", n, seed=2), SchemeParams(steps=steps), out,
+    run_case(CaseSpec("pseudorandom", n, seed=2), PaperParams(steps=steps), out,
              snapshot_every=10, history_every=5, progress=False)
     with h5py.File(out, "r") as f:
         a = dict(f.attrs)
@@ -183,7 +186,7 @@ def test_run_file_layout(tmp_path) -> None:
             ("pseudorandom_10", "pseudorandom", n, 2)
         assert (a["jitter"], a["boundary"], a["scheme"]) == (0.3, "reflect", "paper")
         assert (a["dt"], a["steps"], a["steps_done"]) == (dt, steps, steps)
-        assert json.loads(a["params"]) == SchemeParams(steps=steps).to_dict()
+        assert json.loads(a["params"]) == PaperParams(steps=steps).to_dict()
         limits = json.loads(a["timestep_limits"])  # [s], h = d
         assert limits == pytest.approx({"viscous": 0.125 * d * d / 1e-6,
                                         "acoustic": 0.25 * d / 0.01,
@@ -262,7 +265,7 @@ def test_run_file_layout(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("scheme_name, params", [
-    ("paper", SchemeParams(dt=1e-3, steps=50)),  # breaks at step 3
+    ("paper", PaperParams(dt=1e-3, steps=50)),  # breaks at step 3
     ("tvf", TVFParams(dt=2e-3, steps=50)),  # breaks at step 3
 ])
 def test_a_diverged_run_keeps_exactly_the_state_after_its_last_good_step(scheme_name, params):

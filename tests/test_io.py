@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-from sphcore.io import (
+from sphcore.files.runs import (
     FORMAT,
     DamagedFile,
     RunData,

@@ -4,22 +4,14 @@ round-off (so a time difference is the arithmetic's, not different work)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
 @pytest.fixture(scope="module")
 def limits():
-    sys.path.insert(0, str(BENCH))  # paired_speed and throughput, which limits imports
-    spec = importlib.util.spec_from_file_location("limits", BENCH / "limits.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    from benchmarks import limits as module
+
     return module
 
 
@@ -35,8 +27,7 @@ def test_the_forms_do_the_solvers_work(limits) -> None:
     the solver's evaluation exactly (the densities it stored, and its accelerations, XSPH
     increments and energy rates for the same state), and the reassociated copies agree to
     1e-9 of each field's largest value (the same formulas summed in another order)."""
-    import paired_speed
-
+    from benchmarks import paired_speed
     from sphcore.records import HISTORY_FIELDS
     from sphcore.schemes import get_scheme
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from test_tvf import disordered, numba_evaluate
 
-from sphcore.schemes import tvf_equations
+from sphcore.schemes.tvf import equations as tvf_equations
 from sphcore.solver import row_blocks
 
 
@@ -65,7 +65,7 @@ def test_two_loops_only_where_numba_compiles_for_avx512(monkeypatch, name, featu
 GATHER_PROBE = """
 import re, numba, numpy as np
 from numba import typeof
-from sphcore.schemes import tvf_equations as E
+from sphcore.schemes.tvf import equations as E
 from sphcore.solver import row_blocks
 assert row_blocks.TWO_LOOP_SUMS
 n = 64

@@ -8,9 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphcore.cavity.case import initial_particles
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.params import CaseSpec
 from sphcore.records import FAIL_NONE, HISTORY_FIELDS
 from sphcore.schemes import get_scheme
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.neighbours import INDEX, find_neighbours_into, new_verlet_rows
 from sphcore.solver.row_blocks import LANES
 
@@ -91,7 +93,7 @@ def test_coincident_particles_are_neighbours() -> None:
 
 
 def _stepper(scheme_name: str, n: int = 20, seed: int = 3):
-    params = SchemeParams() if scheme_name == "paper" else TVFParams()
+    params = PaperParams() if scheme_name == "paper" else TVFParams()
     scheme = get_scheme(scheme_name)
     parts = initial_particles(CaseSpec("random", n, seed=seed), params)
     return scheme, scheme.Stepper(parts, params), parts
@@ -136,7 +138,8 @@ def test_scheme_sums_over_exactly_the_pairs_within_the_support_after_particles_m
     assert moved > 4 * 0.15 * h, "the run must be long enough to need several rebuilds"
     radius = support * h
     want = brute_pairs(x_eval, radius)
-    if scheme_name == "tvf":  # TVF.md: a pair at r = 0 contributes nothing (none here anyway)
+    # docs/schemes/tvf.md: a pair at r = 0 contributes nothing (none here anyway)
+    if scheme_name == "tvf":
         r = distances(x_eval)
         want = {(i, j) for i, j in want if r[i, j] > 0}
     got = _used_pairs(stepper)
@@ -205,8 +208,8 @@ def test_nearest_fluid_neighbour_is_the_brute_force_minimum(scheme_name: str) ->
     only neighbour is a wall particle, two fluid particles just beyond the support of each
     other (Verlet candidates, not pairs) and a pair of coincident fluid particles. The minimum
     must be the brute-force one, bit for bit (the same separations, squares and square root)."""
-    from sphcore.schemes import paper_equations as pe
-    from sphcore.schemes import tvf_equations as te
+    from sphcore.schemes.paper import equations as pe
+    from sphcore.schemes.tvf import equations as te
     from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows
 
     rng = np.random.default_rng(5)
@@ -250,7 +253,8 @@ def test_nearest_fluid_neighbour_is_the_brute_force_minimum(scheme_name: str) ->
 def _density_pairs(scheme_name: str, stepper, skin: float) -> dict[str, np.ndarray]:
     """The scheme's density pass at the stepper's positions on candidate rows of radius
     support + ``skin`` h: each row's pairs (j, W, F in row order) and the densities."""
-    from sphcore.schemes import paper_equations, tvf_equations
+    from sphcore.schemes.paper import equations as paper_equations
+    from sphcore.schemes.tvf import equations as tvf_equations
     from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 
     s, k_ = stepper.state, stepper.k

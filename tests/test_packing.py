@@ -22,7 +22,7 @@ def test_regular_lattice_has_zero_residual_in_the_interior(walls: str, kernel: s
     q = layout_quality(regular_layout(n, L), wx, d, d, kernel, L)
     assert q["residual_max_interior"] < 1e-12  # a lattice's gradient sums cancel exactly
     assert q["min_pair_distance_over_spacing"] == pytest.approx(1.0)
-    if walls == "lattice":  # four lattice wall layers complete it everywhere (TVF.md)
+    if walls == "lattice":  # four lattice wall layers complete it everywhere (docs/schemes/tvf.md)
         assert q["residual_max_near_wall"] < 1e-12
         assert q["number_density_error_max"] == pytest.approx(6.3e-5, rel=0.01)
 

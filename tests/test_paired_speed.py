@@ -4,23 +4,16 @@ repeats, and a real case runs through it."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-PATH = Path(__file__).resolve().parent.parent / "benchmarks" / "paired_speed.py"
-
 
 @pytest.fixture(scope="module")
 def paired():
-    spec = importlib.util.spec_from_file_location("paired_speed", PATH)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["paired_speed"] = module
-    spec.loader.exec_module(module)
+    from benchmarks import paired_speed as module
+
     return module
 
 

@@ -8,9 +8,11 @@ import numba
 import numpy as np
 import pytest
 
-from sphcore.params import CaseSpec, SchemeParams, TVFParams
+from sphcore.params import CaseSpec
 from sphcore.records import FAIL_LEFT, FAIL_NONE, H_KE, HISTORY_FIELDS
 from sphcore.schemes import get_scheme
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.neighbours import largest_two_displacements
 from sphcore.solver.particle_loops import first_failure, minimum_of
 
@@ -62,7 +64,7 @@ def test_the_minimum_of_the_first_n_values(threads) -> None:
 
 def _stepper(scheme_name: str):
     scheme = get_scheme(scheme_name)
-    params = SchemeParams(steps=10) if scheme_name == "paper" else TVFParams(steps=10)
+    params = PaperParams(steps=10) if scheme_name == "paper" else TVFParams(steps=10)
     from sphcore.cavity.case import initial_particles
 
     state = initial_particles(CaseSpec("random", 30), params)

@@ -1,4 +1,4 @@
-"""A job process that skips the shutdown's garbage collections (sphcore.process_exit) still
+"""A job process that skips the shutdown's garbage collections (sphcore.runtime.process_exit) still
 ends as a job must: its files complete, its log written, its exit status kept."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ JOB = """
 import atexit, gc, logging, sys
 import h5py, numpy as np
 atexit.register(lambda: print("frozen at exit:", gc.get_freeze_count() > 0, flush=True))
-from sphcore.process_exit import skip_final_collections
+from sphcore.runtime.process_exit import skip_final_collections
 skip_final_collections()
 out = sys.argv[1]
 logging.basicConfig(filename=out + ".log", level=logging.INFO)

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from sphcore.cavity.relax import relax_case, settled, stop_summary
-from sphcore.params import CaseSpec, SchemeParams
+from sphcore.params import CaseSpec
+from sphcore.schemes.paper.params import PaperParams
 
 PEAK_STEP = 50
 TAU = 10.0  # decay time of the synthetic history [steps]
@@ -92,7 +93,7 @@ def test_relaxation_that_has_not_settled_stops_at_max_steps(tmp_path) -> None:
     particles from rest, so after 30 steps the kinetic energy is far above 1e-6 of its peak:
     the relaxation runs to max_steps and says why."""
     out = tmp_path / "relax.h5"
-    data = relax_case(CaseSpec("random", 10, seed=5), SchemeParams(), out, ke_fraction=1e-6,
+    data = relax_case(CaseSpec("random", 10, seed=5), PaperParams(), out, ke_fraction=1e-6,
                       max_steps=30, min_steps=5, progress=False)
     assert data.attrs["relax_stop_reason"] == "max_steps"
     with h5py.File(out, "r") as f:
@@ -111,4 +112,4 @@ def test_relaxation_that_has_not_settled_stops_at_max_steps(tmp_path) -> None:
     # every wall is still during a relaxation, the lid included
     assert attrs["lid_speed_during_relaxation"] == 0.0
     np.testing.assert_array_equal(walls_v, 0.0)
-    assert json.loads(attrs["params"])["lid_speed"] == SchemeParams().lid_speed
+    assert json.loads(attrs["params"])["lid_speed"] == PaperParams().lid_speed

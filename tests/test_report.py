@@ -20,16 +20,16 @@ import pandas as pd
 import pytest
 import yaml
 
-from sphcore.io import RunData, write_run
+from sphcore.files.runs import RunData, write_run
 from sphcore.post.config import PostConfig
 from sphcore.post.study_tables import final_metrics, seed_summary
 from sphcore.post.verdicts import evaluate_per_scheme
-from sphcore.present import provenance
-from sphcore.present.formatting import PRINT_WIDTH_MM, column_formatter, fmt
 from sphcore.present.names import CAPTIONS, FIGURE_NAMES, FIGURE_SUBJECTS, HEADLINE_NAMES
-from sphcore.present.render import SECTION_TITLES, gather, pdf_document, render_report
-from sphcore.present.report_layout import layout_problems, page_facts
-from sphcore.study import SCHEMA_PATH, validate_config
+from sphcore.present.report import provenance
+from sphcore.present.report.formatting import PRINT_WIDTH_MM, column_formatter, fmt
+from sphcore.present.report.page_layout import layout_problems, page_facts
+from sphcore.present.report.render import SECTION_TITLES, gather, pdf_document, render_report
+from sphcore.study.config import SCHEMA_PATH, validate_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMES = ("paper", "tvf")
@@ -688,7 +688,7 @@ def test_report_rule_inputs() -> None:
 def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
     """Ten seeds, five random 80^2 runs diverged: the scheme's health sentence on the first
     page says so, with the count; a scheme without divergence says nothing of it."""
-    from sphcore.present.report_health import Doubt, health_sentence
+    from sphcore.present.report.health import Doubt, health_sentence
 
     groups = pd.DataFrame([
         {"scheme": "paper", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,

@@ -88,7 +88,7 @@ def test_padded_kernel_loop_gives_each_candidate_its_scalar_values(quintic, dirt
 VECTOR_PROBE = """
 import re, numba, numpy as np
 from numba import typeof
-from sphcore.schemes import paper_equations as pe
+from sphcore.schemes.paper import equations as pe
 n = 64
 x, v1 = np.zeros((n, 2)), np.zeros(n)
 args = (x, np.zeros(n * 8, np.uint32), np.zeros(n, np.int64), np.arange(n + 1) * 8, 8, 0.01,

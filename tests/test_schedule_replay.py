@@ -4,17 +4,11 @@ them, on cases small enough to schedule by hand."""
 from __future__ import annotations
 
 import datetime as dt
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
 
-PATH = Path(__file__).resolve().parent.parent / "benchmarks" / "schedule_replay.py"
-spec = importlib.util.spec_from_file_location("schedule_replay", PATH)
-replay_mod = importlib.util.module_from_spec(spec)
-sys.modules["schedule_replay"] = replay_mod  # its dataclass looks its module up there
-spec.loader.exec_module(replay_mod)
+from benchmarks import schedule_replay as replay_mod
 
 T0 = dt.datetime(2026, 12, 21, 0, 0, 0)
 

@@ -10,9 +10,10 @@ from scheme_transcription import leapfrog as np_leapfrog
 
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout
-from sphcore.params import CaseSpec, SchemeParams
-from sphcore.schemes import paper
-from sphcore.schemes.paper_equations import PaperConstants, evaluate, new_scratch
+from sphcore.params import CaseSpec
+from sphcore.schemes.paper import scheme as paper
+from sphcore.schemes.paper.equations import PaperConstants, evaluate, new_scratch
+from sphcore.schemes.paper.params import PaperParams
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.solver.neighbours import new_pair_rows, new_verlet_rows
 
@@ -21,7 +22,7 @@ def simulate(state, params, **kwargs):
     return run_scheme(state, paper, params, **kwargs)
 
 
-def numba_evaluate(x, v, rho, mass, nf, h, spacing, p: SchemeParams):
+def numba_evaluate(x, v, rho, mass, nf, h, spacing, p: PaperParams):
     n = x.shape[0]
     rho = rho.copy()
     pr = np.zeros(n)
@@ -37,7 +38,7 @@ def numba_evaluate(x, v, rho, mass, nf, h, spacing, p: SchemeParams):
     return rho, pr, a, av, de
 
 
-def numba_strain_rate(x, v, rho, mass, nf, h, spacing, p: SchemeParams) -> np.ndarray:
+def numba_strain_rate(x, v, rho, mass, nf, h, spacing, p: PaperParams) -> np.ndarray:
     """The strain rate eps (N, 3: xx, xy, yy) [1/s] of one evaluation of the solver."""
     n = x.shape[0]
     eps = np.zeros((n, 3))
@@ -52,7 +53,7 @@ def numba_strain_rate(x, v, rho, mass, nf, h, spacing, p: SchemeParams) -> np.nd
 def disordered_cavity(n: int = 10, seed: int = 0, wall_gap: float = 0.3):
     """A jittered cavity with random velocities, non-uniform old densities and one fluid
     particle inside the wall-force range, so that every term is exercised."""
-    p = SchemeParams()
+    p = PaperParams()
     parts = cavity_particles(fluid_layout(CaseSpec("pseudorandom", n, seed=seed), p.length), n, p)
     rng = np.random.default_rng(seed)
     nf = parts.n_fluid
@@ -95,7 +96,7 @@ def test_leapfrog_matches_transcription() -> None:
 def test_normalised_density_keeps_rho0_in_any_layout() -> None:
     # FORMULATION's quirk: equal masses and rho_old = rho0 give rho0 exactly, in any layout
     for dist in ("regular", "pseudorandom", "random"):
-        p = SchemeParams()
+        p = PaperParams()
         s = cavity_particles(fluid_layout(CaseSpec(dist, 20, seed=4), p.length), 20, p)
         rho, pr, *_ = numba_evaluate(s.x, s.v, s.rho, s.mass, s.n_fluid, s.h, s.spacing, p)
         np.testing.assert_allclose(rho, p.rho0, rtol=1e-13)
@@ -105,7 +106,7 @@ def test_normalised_density_keeps_rho0_in_any_layout() -> None:
 def regular_cavity(n: int = 20):
     """The regular n^2 lattice with its walls, and a mask of the fluid particles whose kernel
     support (2h) reaches no wall: every neighbour is a lattice particle, placed symmetrically."""
-    p = SchemeParams()
+    p = PaperParams()
     s = cavity_particles(fluid_layout(CaseSpec("regular", n), p.length), n, p)
     xf = s.x[: s.n_fluid]
     gap = np.minimum(xf, p.length - xf).min(axis=1)
@@ -209,7 +210,7 @@ def test_strain_rate_of_a_linear_velocity_field_on_the_lattice(grad) -> None:
 def test_pairwise_terms_conserve_momentum_without_walls() -> None:
     # a free cloud (no walls): pressure, viscous and XSPH terms are antisymmetric in (i, j)
     rng = np.random.default_rng(2)
-    p = SchemeParams()
+    p = PaperParams()
     n = 300
     d = 1e-3 / 15
     x = rng.uniform(0, 1e-3, size=(n, 2))

@@ -8,9 +8,10 @@ import math
 import pandas as pd
 import pytest
 
-from sphcore.params import SchemeParams, TVFParams
-from sphcore.present.report_sensitivity import sensitivity_section
-from sphcore.sensitivity import (
+from sphcore.present.report.sensitivity import sensitivity_section
+from sphcore.schemes.paper.params import PaperParams
+from sphcore.schemes.tvf.params import TVFParams
+from sphcore.study.sensitivity import (
     sensitivity_conclusions,
     sensitivity_findings,
     sensitivity_table,
@@ -19,7 +20,7 @@ from sphcore.sensitivity import (
 
 
 def test_halving_dt_keeps_the_physical_time_and_xsph_variant_halves_eps() -> None:
-    base = SchemeParams()  # the paper's dt = 2e-5 s, 7500 steps: t = 0.15 s
+    base = PaperParams()  # the paper's dt = 2e-5 s, 7500 steps: t = 0.15 s
     half = variant_params(base, "dt_half", 60)
     assert half.dt == base.dt / 2 and half.run_steps * half.dt == pytest.approx(0.15)
     assert half.xsph_eps == base.xsph_eps
@@ -36,7 +37,7 @@ def test_sound_speed_variants_scale_the_auto_value_at_each_resolution() -> None:
 
 def test_a_variant_of_the_other_scheme_is_refused() -> None:
     with pytest.raises(ValueError, match="tvf"):
-        variant_params(SchemeParams(), "c0_half", 60)
+        variant_params(PaperParams(), "c0_half", 60)
 
 
 def _metrics(scheme: str, values: dict[tuple[str, int], float]) -> pd.DataFrame:

@@ -1,5 +1,5 @@
 """Numba's threading layer: the same bits on the slow workqueue layer as on the machine's
-default, and a warning that names it (sphcore.threading_layer) where a run used it."""
+default, and a warning that names it (sphcore.runtime.threading_layer) where a run used it."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from sphcore.logs import step_logging
+from sphcore.runtime.logs import step_logging
 
 # which layer ran, after a short two-thread run from the command line
 PROBE = "import numba, sys; print(numba.threading_layer(), file=sys.stderr)"
@@ -49,7 +49,7 @@ def test_the_workqueue_layer_gives_the_same_bits_and_says_it_is_slow(tmp_path: P
 def test_a_step_without_numba_says_nothing_of_threads(tmp_path: Path) -> None:
     """In a process that never imported Numba there is no layer to warn of, and the check
     does not import Numba itself."""
-    code = ("import sys; from sphcore.threading_layer import slow_layer_warning; "
+    code = ("import sys; from sphcore.runtime.threading_layer import slow_layer_warning; "
             "w = slow_layer_warning(); print(w, 'numba' in sys.modules)")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
@@ -57,7 +57,7 @@ def test_a_step_without_numba_says_nothing_of_threads(tmp_path: Path) -> None:
 
 
 def test_step_logging_writes_the_warning_to_the_step_log(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.setattr("sphcore.logs.slow_layer_warning", lambda: "the slow layer ran")
+    monkeypatch.setattr("sphcore.runtime.logs.slow_layer_warning", lambda: "the slow layer ran")
     log_path = tmp_path / "step.log"
     with step_logging(log_path, "simulate paper/random_20"):
         pass

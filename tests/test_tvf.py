@@ -1,5 +1,5 @@
-"""The `tvf` scheme against TVF.md: the quintic kernel, lattice equilibrium with four wall
-layers, an independent NumPy transcription (tests/tvf_transcription.py), conservation,
+"""The `tvf` scheme against docs/schemes/tvf.md: the quintic kernel, lattice equilibrium with
+four wall layers, an independent NumPy transcription (tests/tvf_transcription.py), conservation,
 thread independence and a spun-up cavity vortex."""
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ from tvf_transcription import quintic_w as np_quintic_w
 
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout, regular_layout
-from sphcore.params import CaseSpec, TVFParams
-from sphcore.schemes import tvf
-from sphcore.schemes.tvf_equations import TVFConstants, evaluate
+from sphcore.params import CaseSpec
+from sphcore.schemes.tvf import scheme as tvf
+from sphcore.schemes.tvf.equations import TVFConstants, evaluate
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.kernels import quintic_dwdr, quintic_pair, quintic_sigma, quintic_w
 from sphcore.solver.loop import simulate
 from sphcore.solver.neighbours import new_pair_rows, new_verlet_rows
@@ -89,7 +90,7 @@ def test_lattice_is_an_equilibrium_with_four_wall_layers() -> None:
     assert wx.shape == (16 * n + 64, 2)
     zero = np.zeros_like(fx)
     got = numba_evaluate(fx, zero, zero, wx, wv, params, n)
-    # TVF.md: the lattice summation is 1 + 6.3e-5
+    # docs/schemes/tvf.md: the lattice summation is 1 + 6.3e-5
     np.testing.assert_allclose(got["rho"] / params.rho0 - 1.0, 6.3e-5, rtol=0.01)
     # the background-pressure term vanishes on every fluid particle, to round-off
     scale = params.p_background(n) * (params.length / n) / (params.rho0 * (params.length / n) ** 2)
@@ -159,7 +160,7 @@ def test_acceleration_sums_are_those_of_the_one_loop_form() -> None:
     then the rest: solver.row_blocks; a wall pair's stress term is +0.0). Bit for bit, its
     sums are those of one plain loop: for each j in ascending order, pressure, background,
     then viscosity (fluid j) or no slip (wall j), then the artificial stress (fluid j), each
-    term as written in TVF.md."""
+    term as written in docs/schemes/tvf.md."""
     n = 8
     params, parts, u, ut = disordered(n)
     nf = parts.n_fluid

@@ -363,6 +363,6 @@ def test_editing_analysis_code_reruns_the_analysis_not_the_runs(tmp_path: Path) 
     jobs = planned_jobs(wd, "all", env=env)
     assert "simulate" not in jobs and "initial" not in jobs and "reference" not in jobs
     assert jobs["fields"] == 2 and jobs["tables"] == 1 and jobs["report"] == 1
-    with open(wd / "sphcore/schemes/paper_equations.py", "a") as f:
+    with open(wd / "sphcore/schemes/paper/equations.py", "a") as f:
         f.write("\n# an edit\n")
     assert planned_jobs(wd, "all", env=env)["simulate"] == 2

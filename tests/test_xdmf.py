@@ -14,8 +14,9 @@ import pytest
 from meshio.xdmf import TimeSeriesReader
 
 from sphcore.cavity.case import run_case
-from sphcore.params import CaseSpec, SchemeParams
-from sphcore.xdmf import walls_path, write_xdmf
+from sphcore.files.xdmf import walls_path, write_xdmf
+from sphcore.params import CaseSpec
+from sphcore.schemes.paper.params import PaperParams
 
 XINCLUDE = "{http://www.w3.org/2001/XInclude}include"
 Step = tuple[float, np.ndarray, dict[str, np.ndarray]]
@@ -25,7 +26,7 @@ Step = tuple[float, np.ndarray, dict[str, np.ndarray]]
 def snapshot_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real run: random 10 x 10, 40 steps, snapshots at steps 10, 20, 30, 40."""
     out = tmp_path_factory.mktemp("snapshots") / "run.h5"
-    run_case(CaseSpec("random", 10), SchemeParams(steps=40), out, snapshot_every=10,
+    run_case(CaseSpec("random", 10), PaperParams(steps=40), out, snapshot_every=10,
              progress=False)
     return out
 
@@ -206,7 +207,7 @@ def test_a_failed_write_leaves_the_earlier_sidecars_whole(run_file: Path,
 
 def test_run_without_snapshots_shows_the_initial_and_the_final_state(tmp_path: Path) -> None:
     run = tmp_path / "run.h5"
-    run_case(CaseSpec("random", 10), SchemeParams(steps=10), run, snapshot_every=0,
+    run_case(CaseSpec("random", 10), PaperParams(steps=10), run, snapshot_every=0,
              progress=False)
     steps = read_steps(write_xdmf(run))
     with h5py.File(run) as f:

@@ -1,4 +1,5 @@
-"""An O(N^2) NumPy transcription of TVF.md (transport-velocity SPH), written from its formulas.
+"""An O(N^2) NumPy transcription of docs/schemes/tvf.md (transport-velocity SPH), written from its
+formulas.
 
 Used as a test oracle for the Numba `tvf` scheme; it does not import or read sphcore.
 """
@@ -7,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# Reading of TVF.md's "A pair at r = 0 contributes nothing (its direction is undefined)":
+# Reading of docs/schemes/tvf.md's "A pair at r = 0 contributes nothing (its direction is
+# undefined)":
 # a pair of distinct particles i != j at exactly r = 0 is dropped from every sum (volume,
 # wall boundary condition, all accelerations); only the self term W_ii = W(0) of the volume
-# sum is kept. A pair interacts when 0 < r < 3h (strict, as "r < 3h" in TVF.md).
+# sum is kept. A pair interacts when 0 < r < 3h (strict, as "r < 3h" in docs/schemes/tvf.md).
 
 
 def _sigma(h: float) -> float:
@@ -88,7 +90,7 @@ def evaluate(
     c0: float,
     pb: float,
 ) -> dict[str, np.ndarray]:
-    """One evaluation of TVF.md at the given state.
+    """One evaluation of docs/schemes/tvf.md at the given state.
 
     fluid_x [m], fluid_u (momentum velocity u) [m/s], fluid_ut (transport velocity u~) [m/s]:
     (N, 2); wall_x [m] (W, 2); wall_u [m/s] (W, 2) prescribed wall velocity. h [m], mass [kg]
@@ -196,7 +198,8 @@ def kdk_steps(
     c0: float,
     pb: float,
 ) -> dict[str, np.ndarray]:
-    """`steps` kick-drift-kick steps of TVF.md from rest (u = u~ = 0), dt [s], walls fixed.
+    """`steps` kick-drift-kick steps of docs/schemes/tvf.md from rest (u = u~ = 0), dt [s], walls
+    fixed.
 
     Evaluates a and a^b at the initial positions, then per step: 1. u += dt/2 a;
     2. u~ = u + dt/2 a^b; 3. x += dt u~; 4. evaluate at the new x (with u, u~ of 1, 2);

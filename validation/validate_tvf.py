@@ -23,10 +23,10 @@ import pandas as pd
 
 from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import regular_layout
-from sphcore.params import TVFParams
 from sphcore.post.interpolation import shepard_interpolate
 from sphcore.reference import solve_reference
-from sphcore.schemes import tvf
+from sphcore.schemes.tvf import scheme as tvf
+from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.loop import simulate
 
 HERE = Path(__file__).resolve().parent
@@ -127,4 +127,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from sphcore.runtime import configure
+
+    configure()
     main()

@@ -10,14 +10,21 @@ from typing import Any
 
 import numpy as np
 
-from ..io import RunData, prepare_output, provenance, read_run, read_run_or_quarantine, write_run
-from ..params import CaseSpec
-from ..records import STATUS_COMPLETE, SimulationDiverged
-from ..schemes import get_scheme, timestep_warnings
-from ..solver.loop import RunResult, simulate
-from ..solver.particles import Particles
-from .layouts import fluid_layout, particle_mass, spacing
-from .walls import wall_particles
+from sphcore.cavity.layouts import fluid_layout, particle_mass, spacing
+from sphcore.cavity.walls import wall_particles
+from sphcore.files.runs import (
+    RunData,
+    prepare_output,
+    provenance,
+    read_run,
+    read_run_or_quarantine,
+    write_run,
+)
+from sphcore.params import CaseSpec
+from sphcore.records import STATUS_COMPLETE, SimulationDiverged
+from sphcore.schemes import get_scheme, timestep_warnings
+from sphcore.solver.loop import RunResult, simulate
+from sphcore.solver.particles import Particles
 
 log = logging.getLogger("sphcore")
 

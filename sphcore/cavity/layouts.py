@@ -21,7 +21,7 @@ import zlib
 
 import numpy as np
 
-from ..params import CaseSpec
+from sphcore.params import CaseSpec
 
 
 def spacing(n: int, length: float) -> float:

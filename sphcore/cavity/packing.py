@@ -20,15 +20,15 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from ..io import prepare_output, read_run, write_run
-from ..records import STATUS_COMPLETE
-from ..schemes import get_scheme
-from ..solver.compile_lock import first_compile
-from ..solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
-from ..solver.loop import RunResult
-from ..solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
-from ..solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
-from .case import initial_particles, read_start, result_to_run_data
+from sphcore.cavity.case import initial_particles, read_start, result_to_run_data
+from sphcore.files.runs import prepare_output, read_run, write_run
+from sphcore.records import STATUS_COMPLETE
+from sphcore.runtime.compile_lock import first_compile
+from sphcore.schemes import get_scheme
+from sphcore.solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
+from sphcore.solver.loop import RunResult
+from sphcore.solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
+from sphcore.solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 
 log = logging.getLogger("sphcore")
 
@@ -150,7 +150,7 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
     Numba threads for the residual."""
     from scipy.spatial import cKDTree
 
-    from ..solver.kernel_arrays import cubic_w, quintic_w
+    from sphcore.solver.kernel_arrays import cubic_w, quintic_w
 
     use_threads(threads)
     kid, support = KERNELS[kernel]

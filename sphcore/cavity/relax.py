@@ -16,12 +16,18 @@ from typing import Any
 
 import numpy as np
 
-from ..io import RunData, prepare_output
-from ..params import CaseSpec
-from ..records import STATUS_COMPLETE
-from ..schemes import get_scheme
-from ..solver.loop import simulate
-from .case import diverged_path, finish, initial_particles, result_to_run_data, start_positions
+from sphcore.cavity.case import (
+    diverged_path,
+    finish,
+    initial_particles,
+    result_to_run_data,
+    start_positions,
+)
+from sphcore.files.runs import RunData, prepare_output
+from sphcore.params import CaseSpec
+from sphcore.records import STATUS_COMPLETE
+from sphcore.schemes import get_scheme
+from sphcore.solver.loop import simulate
 
 log = logging.getLogger("sphcore")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .layouts import spacing
+from sphcore.cavity.layouts import spacing
 
 
 def line_walls(n: int, length: float, lid_speed: float) -> tuple[np.ndarray, np.ndarray]:

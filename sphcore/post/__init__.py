@@ -3,7 +3,7 @@ and tables, all non-dimensional (every definition: docs/postprocessing.md)."""
 
 from __future__ import annotations
 
-from ..lazy_names import lazy_namespace
+from sphcore.lazy_names import lazy_namespace
 
 # The modules' public names are available here too (``from sphcore.post import PostConfig``),
 # each module loaded on first use: importing ``sphcore.post.config`` to build the workflow's DAG
@@ -16,8 +16,9 @@ _PUBLIC = {
                       "select_states", "shepard_interpolate"),
     "centrelines": ("Band", "NoiseFit", "Profile", "band_noise", "centreline_points",
                     "particle_band"),
-    "fields": ("FIELDS_FORMAT", "UNITS", "CaseFields", "compute_case", "process_case",
-               "read_fields", "write_fields"),
+    "case_fields": ("CaseFields",),
+    "fields": ("FIELDS_FORMAT", "UNITS", "compute_case", "process_case", "read_fields",
+               "write_fields"),
     "metrics": ("case_history_curve", "case_metrics", "history_curve", "kinetic_energy_window",
                 "loglog_slope", "read_metrics", "sort_cases"),
     "point_pairs": ("min_pair_distance", "pairs_within"),

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.polynomial import legendre
 
-from .config import LINES
+from sphcore.post.config import LINES
 
 # Inclusive band edge: lattice rows at exactly Delta/2 from the line must not fall out by
 # round-off.

@@ -1,22 +1,29 @@
-"""One case's fields: SPH and reference on the grid and the centrelines (CaseFields), the
-fields.h5 file, and the whole ``fields`` step (definitions: docs/postprocessing.md)."""
+"""One case's fields computed from its run file (the CaseFields of sphcore.post.case_fields),
+the fields.h5 file, and the whole ``fields`` step (definitions: docs/postprocessing.md)."""
 
 from __future__ import annotations
 
 import json
 import logging
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
-from ..io import RunData, atomic_output, open_checked, provenance
-from .centrelines import Band, Profile, _line_parts, band_noise, centreline_points, particle_band
-from .config import LINES, PostConfig
-from .interpolation import (
+from sphcore.files.runs import RunData, atomic_output, open_checked, provenance
+from sphcore.post.case_fields import CaseFields
+from sphcore.post.centrelines import (
+    Band,
+    Profile,
+    _line_parts,
+    band_noise,
+    centreline_points,
+    particle_band,
+)
+from sphcore.post.config import LINES, PostConfig
+from sphcore.post.interpolation import (
     RefVelocity,
     cell_centred_grid,
     interpolate_velocity,
@@ -24,67 +31,19 @@ from .interpolation import (
     run_scales,
     select_states,
 )
-from .metrics import case_metrics
-from .tables import profile_columns, rows_to_columns, write_columns_csv, write_json
+from sphcore.post.metrics import case_metrics
+from sphcore.post.tables import profile_columns, rows_to_columns, write_columns_csv, write_json
 
 log = logging.getLogger("sphcore")
 
 FIELDS_FORMAT = "sphcore-fields/1"
 
 
-@dataclass
-class CaseFields:
-    """Everything the ``fields`` step computes for one case (non-dimensional)."""
-
-    meta: dict[str, Any]  # case id, distribution, n, seed, relaxed, status, scales, states
-    config: PostConfig
-    grid: np.ndarray  # (G,) cell-centred x/L = y/L
-    sph: np.ndarray  # (G, G, 2) u/U, v/U [iy, ix]
-    ref: np.ndarray  # (G, G, 2)
-    kernel_sum: np.ndarray  # (G, G)
-    profiles: dict[str, Profile]
-    initial_x: np.ndarray  # (N, 2) x/L
-    final_x: np.ndarray  # (N, 2) x/L
-    final_v: np.ndarray  # (N, 2) u/U
-    walls_x: np.ndarray  # (W, 2) x/L
-    history: dict[str, np.ndarray]  # run history (SI, see sphcore.records.HISTORY_FIELDS)
-
-    @property
-    def valid(self) -> np.ndarray:
-        """Grid points with kernel sum >= kernel_sum_min."""
-        return self.kernel_sum >= self.config.kernel_sum_min
-
-    @property
-    def speed_sph(self) -> np.ndarray:
-        return np.hypot(self.sph[..., 0], self.sph[..., 1])
-
-    @property
-    def speed_ref(self) -> np.ndarray:
-        return np.hypot(self.ref[..., 0], self.ref[..., 1])
-
-    @property
-    def rel_valid(self) -> np.ndarray:
-        """Grid points where e_rel is defined: valid and |u_ref| >= rel_floor U."""
-        return self.valid & (self.speed_ref >= self.config.rel_floor)
-
-    @property
-    def e_abs(self) -> np.ndarray:
-        """| |u_SPH| - |u_ref| | / U, NaN where masked."""
-        return np.where(self.valid, np.abs(self.speed_sph - self.speed_ref), np.nan)
-
-    @property
-    def e_rel(self) -> np.ndarray:
-        """| |u_SPH| - |u_ref| | / |u_ref|, NaN where masked."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rel = np.abs(self.speed_sph - self.speed_ref) / self.speed_ref
-        return np.where(self.rel_valid, rel, np.nan)
-
-
 def _case_meta(run: RunData) -> dict[str, Any]:
     a = run.attrs
     sc = run_scales(run)
     return {
-        "scheme": str(a.get("scheme", "paper")),
+        "scheme": str(a["scheme"]),
         "case_id": str(a.get("case_id", "")),
         "distribution": str(a.get("distribution", "")),
         "n": int(a["n"]),
@@ -290,7 +249,7 @@ def read_series(path: str | Path) -> tuple[tuple[str, str], list[dict[str, Any]]
     """((scheme, case_id), the per-state grids of a fields.h5: [{step, time_s, instant,
     e_abs, e_vec, valid}])."""
     with open_checked(path, FIELDS_FORMAT, "fields", "fields") as (f, attrs):
-        key = (str(attrs.get("scheme", "paper")), str(attrs["case_id"]))
+        key = (str(attrs["scheme"]), str(attrs["case_id"]))
         if "series" not in f:
             return key, []
         return key, [{**{k: g.attrs[k].item() for k in ("step", "time_s", "instant")},

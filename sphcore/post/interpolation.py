@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from ..io import RunData
-from ..solver.kernel_arrays import CUBIC_SUPPORT as SUPPORT
-from ..solver.kernel_arrays import cubic_w
-from .point_pairs import pairs_within
+from sphcore.files.runs import RunData
+from sphcore.post.point_pairs import pairs_within
+from sphcore.solver.kernel_arrays import CUBIC_SUPPORT as SUPPORT
+from sphcore.solver.kernel_arrays import cubic_w
 
 log = logging.getLogger("sphcore")
 

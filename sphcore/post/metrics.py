@@ -11,14 +11,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..params import DISTRIBUTIONS, SCHEMES
-from .config import ID_COLUMNS
-from .point_pairs import min_pair_distance
+from sphcore.params import DISTRIBUTIONS
+from sphcore.post.case_fields import CaseFields
+from sphcore.post.config import ID_COLUMNS
+from sphcore.post.point_pairs import min_pair_distance
+from sphcore.schemes import SCHEME_NAMES
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .fields import CaseFields
 
 
 def _rms(values: np.ndarray) -> float:
@@ -151,7 +152,7 @@ def sort_cases(df: pd.DataFrame) -> pd.DataFrame:
         return df
     order = {d: i for i, d in enumerate(DISTRIBUTIONS)}
     key = df["distribution"].map(lambda d: order.get(d, len(order)))
-    schemes = {s: i for i, s in enumerate(SCHEMES)}
+    schemes = {s: i for i, s in enumerate(SCHEME_NAMES)}
     skey = df["scheme"].map(lambda s: schemes.get(s, len(schemes))) if "scheme" in df else 0
     df = df.assign(_k=key, _s=skey).sort_values(["_s", "_k", "n", "relaxed", "seed"],
                                                   kind="stable")

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .verdicts import PRIMARY_ERROR
+from sphcore.post.verdicts import PRIMARY_ERROR
 
 
 def common_mask(grids: Sequence[np.ndarray]) -> np.ndarray:

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .config import PostConfig
-from .fields import read_series
-from .metrics import read_metrics, sort_cases
-from .statistics import mean_interval, wilson_interval
-from .study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
-from .verdicts import evaluate_per_scheme
+from sphcore.post.config import PostConfig
+from sphcore.post.fields import read_series
+from sphcore.post.metrics import read_metrics, sort_cases
+from sphcore.post.statistics import mean_interval, wilson_interval
+from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
+from sphcore.post.verdicts import evaluate_per_scheme
 
 COMMON = "common_rms_error_over_U"
 COMMON_NO_CORNERS = "common_rms_error_no_lid_corners_over_U"

@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..io import atomic_output
-from .config import ID_COLUMNS, PROFILE_COLUMNS
+from sphcore.files.runs import atomic_output
+from sphcore.post.case_fields import CaseFields
+from sphcore.post.config import ID_COLUMNS, PROFILE_COLUMNS
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .fields import CaseFields
 
 
 def profile_columns(fields: CaseFields) -> dict[str, list[Any]]:

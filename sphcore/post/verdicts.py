@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ..params import DISTRIBUTIONS
-from .config import PostConfig
-from .statistics import Interval, ratio_interval, wilson_interval
+from sphcore.params import DISTRIBUTIONS
+from sphcore.post.config import PostConfig
+from sphcore.post.statistics import Interval, ratio_interval, wilson_interval
 
 CLAIMS = {
     1: "A regular distribution gives the least noisy results.",
@@ -312,7 +312,7 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
     The main verdict uses the measures averaged over the last ``claim_average_last`` instants;
     every instant after ``spin_up_s`` is judged on its own for ``holds_at``."""
     cfg = cfg or PostConfig()
-    scheme = str(series["scheme"].iloc[0]) if not series.empty else "paper"
+    scheme = str(series["scheme"].iloc[0]) if not series.empty else ""
     series = series.assign(relaxed=series["relaxed"].astype(bool), n=series["n"].astype(int))
     all_instants = sorted(int(k) for k in series["instant"].unique())
     judged = instants_after(series, cfg.spin_up_s)

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.text import Text
 from PIL import Image
 
-from ..io import RunData, read_run, write_atomically
+from sphcore.files.runs import RunData, read_run, write_atomically
 
 COLOUR_BY = ("row", "stripes", "speed")
 STRIPE_BANDS = 10  # "stripes": the initial rows in this many bands of alternating colour

@@ -1,5 +1,12 @@
-"""The study's figure names (what the workflow builds, in report order) and their captions in
-the summary report: plain data, no imports, so that building the DAG stays light."""
+"""The study's figure names (what the workflow builds, in report order), their captions in
+the summary report, and the schemes' titles from the registry: plain data and light imports,
+so that building the DAG stays light."""
+
+from sphcore.schemes import REGISTRY
+
+# per scheme: its title (tables, figure panels) and its name in sentences, from the registry
+SCHEME_TITLES = {s.name: s.title for s in REGISTRY.values()}
+SCHEME_IN_TEXT = {s.name: s.in_text for s in REGISTRY.values()}
 
 MAIN_FIGURES = (
     "fig1_initial",

@@ -3,7 +3,7 @@ mesh, its sampling and its files, all non-dimensional (method and accuracy: docs
 
 from __future__ import annotations
 
-from ..lazy_names import lazy_namespace
+from sphcore.lazy_names import lazy_namespace
 
 # Each module loads on first use of one of its names: loading a stored reference to evaluate
 # its velocity (the fields step) then imports neither the solver (scipy.sparse) nor scikit-fem.

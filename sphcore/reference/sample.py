@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .mesh import _as_points, _cavity_mesh, _locate
-from .p2_field import p2_velocity
+from sphcore.reference.mesh import _as_points, _cavity_mesh, _locate
+from sphcore.reference.p2_field import p2_velocity
 
 if TYPE_CHECKING:  # pandas, scipy.optimize and scikit-fem load lazily: the fields step needs
     import pandas as pd  # none of them (it evaluates the velocity with p2_velocity)

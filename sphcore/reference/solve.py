@@ -20,8 +20,8 @@ from skfem import (
 )
 from skfem.helpers import ddot, div, dot, grad
 
-from .mesh import _cavity_mesh, _check_n_cells, graded_nodes
-from .sample import CavityField, Reference, _refine_extremum
+from sphcore.reference.mesh import _cavity_mesh, _check_n_cells, graded_nodes
+from sphcore.reference.sample import CavityField, Reference, _refine_extremum
 
 # Differs from a 256^2 solve by 5e-6 U on the centrelines and 2e-5 U anywhere on a 201^2
 # sample grid (corners included); 6-9 s on one core.

@@ -9,8 +9,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..io import write_atomically
-from .sample import CavityField, Reference, centrelines, summary
+from sphcore.files.runs import write_atomically
+from sphcore.reference.sample import CavityField, Reference, centrelines, summary
 
 # 2: the fem group holds each triangle's velocity dofs, so that loading needs no scikit-fem
 FORMAT_VERSION = 2

@@ -1,33 +1,59 @@
-"""SPH schemes, one module per formulation, and the registry the run loop looks them up in.
+"""SPH schemes, one folder per formulation, and the registry everything else reads.
 
-A scheme module provides: NAME, PARAMS (its frozen parameter dataclass), HISTORY (the history
-columns it fills, names from sphcore.records), SNAPSHOT_FIELDS, WALLS (the wall geometry the
-cavity builds for it), KERNEL_SUPPORT (in h), timestep_limits(params, n),
-resolved_dt(params, n), resolved_steps(params, n), and Stepper(state, params) with
-advance(first, nsteps, hist) -> (done, fail code, particle) and snapshot_extra(). A third
-scheme is one new module and one line in SCHEMES.
+Each scheme folder holds ``params.py`` (its frozen parameter dataclass), ``equations.py`` (one
+inline Numba function per equation), ``stepping.py`` (the compiled time stepping) and
+``scheme.py`` (the facts the run loop and the report read: HISTORY, SNAPSHOT_FIELDS, WALLS,
+KERNEL_SUPPORT, timestep_limits, resolved_dt, resolved_steps, sound_speed, describe, and the
+Stepper). Its ``__init__.py`` declares its ``SCHEME`` record (sphcore.schemes.record). Adding
+a scheme is one folder and one entry in ``_SCHEMES`` below; no module outside this package
+names a scheme.
 """
 
 from __future__ import annotations
 
 import importlib
 from types import ModuleType
+from typing import Any
 
-# name -> module (imported on first use: building the DAG must not import Numba)
-SCHEMES = {
-    "paper": "sphcore.schemes.paper",
-    "tvf": "sphcore.schemes.tvf",
-}
+from sphcore.schemes import paper, tvf
+from sphcore.schemes.record import SchemeRecord, Variant
+
+_SCHEMES = (paper.SCHEME, tvf.SCHEME)
+
+# name -> record, in the registered order (tables list the schemes in this order)
+REGISTRY: dict[str, SchemeRecord] = {s.name: s for s in _SCHEMES}
+SCHEME_NAMES = tuple(REGISTRY)
+PARAMS_BY_SCHEME: dict[str, type] = {s.name: s.params for s in _SCHEMES}
+# sensitivity variant name -> (scheme name, variant)
+VARIANTS: dict[str, tuple[str, Variant]] = {
+    v: (s.name, var) for s in _SCHEMES for v, var in s.variants.items()}
+
+__all__ = ["PARAMS_BY_SCHEME", "REGISTRY", "SCHEME_NAMES", "VARIANTS", "SchemeRecord",
+           "Variant", "get_record", "get_scheme", "params_from_dict", "timestep_warnings"]
+
+
+def get_record(name: str) -> SchemeRecord:
+    """The record registered as ``name``; an unknown name is an error listing the known."""
+    if name not in REGISTRY:
+        raise ValueError(f"unknown scheme {name!r}; known schemes: {list(REGISTRY)}")
+    return REGISTRY[name]
 
 
 def get_scheme(name: str) -> ModuleType:
-    """The scheme module registered as ``name``; an unknown name is an error listing the known."""
-    if name not in SCHEMES:
-        raise ValueError(f"unknown scheme {name!r}; known schemes: {sorted(SCHEMES)}")
-    return importlib.import_module(SCHEMES[name])
+    """The run-time module of the scheme ``name`` (imported on first use: building the DAG
+    must not import Numba)."""
+    return importlib.import_module(get_record(name).module)
 
 
-def timestep_warnings(scheme: ModuleType, params, n: int) -> list[str]:
+def params_from_dict(values: dict[str, Any]) -> Any:
+    """The parameter set of the scheme named by values['scheme'] (required)."""
+    name = values.get("scheme")
+    if name not in REGISTRY:
+        raise ValueError(f"parameter 'scheme' must be one of {list(REGISTRY)}, got {name!r}")
+    return REGISTRY[name].params.from_dict(values)
+
+
+def timestep_warnings(scheme: ModuleType, params: Any, n: int) -> list[str]:
     """One sentence per stability limit of ``scheme`` that the run's dt exceeds at n."""
     dt = scheme.resolved_dt(params, n)
     out = []

@@ -87,7 +87,7 @@ def cubic_pair(r: float, radius: float, inv_h: float, sigma: float) -> tuple[flo
     return (w if keep else 0.0), (f if keep else 0.0)
 
 
-# --- quintic spline (TVF.md "Kernel"): support 3h, sigma = 7 / (478 pi h^2) ------------------
+# --- quintic spline (docs/schemes/tvf.md "Kernel"): support 3h, sigma = 7 / (478 pi h^2) ------
 
 QUINTIC_SUPPORT = 3.0  # kernel support radius in units of h
 

@@ -16,9 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from ..records import FAIL_NONE, FAIL_REASONS, HISTORY_FIELDS, STATUS_COMPLETE, STATUS_DIVERGED
-from .compile_lock import first_compile
-from .particles import Particles
+from sphcore.records import (
+    FAIL_NONE,
+    FAIL_REASONS,
+    HISTORY_FIELDS,
+    STATUS_COMPLETE,
+    STATUS_DIVERGED,
+)
+from sphcore.runtime.compile_lock import first_compile
+from sphcore.solver.particles import Particles
 
 log = logging.getLogger("sphcore")
 

@@ -29,8 +29,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from .particle_loops import serial_twin
-from .row_blocks import LANES, ROW_BLOCK, block_end, entry, n_blocks
+from sphcore.solver.particle_loops import serial_twin
+from sphcore.solver.row_blocks import LANES, ROW_BLOCK, block_end, entry, n_blocks
 
 
 @njit(cache=True)

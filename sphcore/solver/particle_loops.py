@@ -26,7 +26,7 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from ..records import (
+from sphcore.records import (
     FAIL_LEFT,
     FAIL_NONE,
     FAIL_NONFINITE,

@@ -1,7 +1,7 @@
 # Animations of the particles over a run's snapshots (GIF), and for the PDF report a strip of
 # frames per scheme. Uses CASES, keys_of(), run_file() from common.smk.
 
-ANIMATE_HASH = source_hash(("io", "present/animate"))
+ANIMATE_HASH = source_hash(("files/runs", "present/animate"))
 ANIMATION = {
     "colour_by": config["postprocessing"]["animation_colour_by"],
     "fps": 4,

@@ -5,10 +5,10 @@ import re
 from pathlib import Path
 
 from sphcore.present.names import FIGURE_NAMES
-from sphcore.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
-from sphcore.sensitivity import variant_params
+from sphcore.study.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
+from sphcore.study.sensitivity import variant_params
 from sphcore.sources import SOLVER_MODULES, source_hash
-from sphcore.study import (
+from sphcore.study.config import (
     ConfigError,
     canonical,
     case_spec,

@@ -4,8 +4,7 @@
 from sphcore.post.config import CLAIM_KEYS, FIELDS_KEYS, FIGURE_KEYS, config_subset
 # Code versions as params: editing the analysis (or figure) code reruns what it made.
 ANALYSIS_HASH = source_hash(("post", "solver/kernel_arrays"))
-FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/plotting",
-                            "present/figures", "present/figures_paper", "present/figures_extra"))
+FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/figures", "present/names"))
 POST = config.get("postprocessing", {})
 
 
@@ -125,7 +124,7 @@ rule layout_quality:
         pdf="results/figures/fig_layout_quality.pdf",
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),
-        code=source_hash(("cavity/packing", "solver", "present/figures_extra")),
+        code=source_hash(("cavity/packing", "solver", "present/figures")),
     log:
         "logs/layout_quality.log",
     conda:

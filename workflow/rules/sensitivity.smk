@@ -69,7 +69,7 @@ rule sensitivity_table:
         pdf="results/sensitivity/fig_sensitivity.pdf",
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),
-        code=source_hash(("sensitivity", "present/figures_extra")),
+        code=source_hash(("study/sensitivity", "present/figures")),
     log:
         "logs/sensitivity/table.log",
     conda:

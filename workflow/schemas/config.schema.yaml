@@ -84,7 +84,7 @@ properties:
       snapshots: {description: "equally spaced snapshots stored per run (the last at the end; 0 for none)", type: integer, minimum: 0, default: 10}
       history_every: {description: "time-history interval [steps]", type: integer, minimum: 1, default: 1}
       paper:
-        description: the paper's scheme (docs/formulation.md)
+        description: the paper's scheme (docs/schemes/paper.md)
         type: object
         additionalProperties: false
         default: {}
@@ -102,7 +102,7 @@ properties:
           e0: {description: "initial specific internal energy [J/kg] (feeds back into nothing)", type: number, default: 357.1}
           kernel: {description: smoothing kernel, type: string, enum: [cubic_spline], default: cubic_spline}
       tvf:
-        description: transport-velocity SPH with generalised walls (TVF.md)
+        description: transport-velocity SPH with generalised walls (docs/schemes/tvf.md)
         type: object
         additionalProperties: false
         default: {}

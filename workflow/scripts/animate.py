@@ -6,9 +6,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from sphcore.io import read_run_or_quarantine  # noqa: E402
-from sphcore.logs import step_logging  # noqa: E402
+from sphcore.files.runs import read_run_or_quarantine  # noqa: E402
 from sphcore.present.animate import animate_run, frame_strip  # noqa: E402
+from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 wildcards = dict(sm.wildcards.items())

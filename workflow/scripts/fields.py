@@ -3,11 +3,11 @@
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.io import read_run_or_quarantine
-from sphcore.logs import step_logging
+from sphcore.files.runs import read_run_or_quarantine
 from sphcore.post.config import PostConfig
 from sphcore.post.fields import process_case
 from sphcore.reference import load_reference
+from sphcore.runtime.logs import step_logging
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"fields {sm.wildcards.scheme}/{sm.wildcards.case}") as log:

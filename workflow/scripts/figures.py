@@ -1,5 +1,5 @@
 """Rule figures: the paper's Figures 1-5 and the extra figures, PNG and PDF
-(results/figures/*; see sphcore.present.figures)."""
+(results/figures/*; see sphcore.present.figures.assemble)."""
 
 from pathlib import Path
 
@@ -10,14 +10,14 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
-from sphcore.io import read_run  # noqa: E402
-from sphcore.logs import step_logging  # noqa: E402
+from sphcore.files.runs import read_run  # noqa: E402
 from sphcore.post.config import PostConfig  # noqa: E402
 from sphcore.post.fields import read_fields  # noqa: E402
 from sphcore.post.interpolation import reference_grid  # noqa: E402
 from sphcore.post.metrics import history_curve  # noqa: E402
-from sphcore.present.figures import save_figure, study_figures  # noqa: E402
+from sphcore.present.figures.assemble import save_figure, study_figures  # noqa: E402
 from sphcore.reference import load_reference  # noqa: E402
+from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:

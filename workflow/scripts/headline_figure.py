@@ -1,6 +1,6 @@
 """Rule headline_figure: the figures that show both schemes side by side: error and noise
 against n (fig_schemes) and over time (fig_over_time), PNG and PDF
-(sphcore.present.figures_extra)."""
+(sphcore.present.figures.extra)."""
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 import matplotlib
@@ -9,9 +9,9 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
-from sphcore.logs import step_logging  # noqa: E402
-from sphcore.present.figures import save_figure  # noqa: E402
-from sphcore.present.figures_extra import fig_over_time, fig_schemes  # noqa: E402
+from sphcore.present.figures.assemble import save_figure  # noqa: E402
+from sphcore.present.figures.extra import fig_over_time, fig_schemes  # noqa: E402
+from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "headline figures"):

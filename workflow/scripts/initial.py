@@ -9,9 +9,9 @@ import json
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
 from sphcore.cavity.case import write_initial
-from sphcore.logs import step_logging
-from sphcore.params import params_from_dict
-from sphcore.study import case_from_params
+from sphcore.runtime.logs import step_logging
+from sphcore.schemes import params_from_dict
+from sphcore.study.config import case_from_params
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"initial {sm.wildcards.scheme}/{sm.wildcards.base}") as log:

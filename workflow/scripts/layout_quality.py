@@ -10,10 +10,10 @@ matplotlib.use("Agg")
 import pandas as pd  # noqa: E402
 
 from sphcore.cavity.packing import quality_row  # noqa: E402
-from sphcore.logs import step_logging  # noqa: E402
 from sphcore.post.tables import write_csv  # noqa: E402
-from sphcore.present.figures import save_figure  # noqa: E402
-from sphcore.present.figures_extra import fig_layout_quality  # noqa: E402
+from sphcore.present.figures.assemble import save_figure  # noqa: E402
+from sphcore.present.figures.extra import fig_layout_quality  # noqa: E402
+from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "layout quality"):

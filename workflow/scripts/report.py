@@ -1,4 +1,4 @@
-"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.present.render."""
+"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.present.report.render."""
 
 import logging
 import sys
@@ -7,7 +7,7 @@ from typing import Any
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.present.render import render_report
+from sphcore.present.report.render import render_report
 
 
 def _paths(value: Any) -> list[str]:

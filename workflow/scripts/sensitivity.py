@@ -1,5 +1,5 @@
 """Rule sensitivity_table: the sensitivity runs against the main study's (error and noise at
-60^2 and 80^2, their ratio) as a table and a figure (sphcore.sensitivity)."""
+60^2 and 80^2, their ratio) as a table and a figure (sphcore.study.sensitivity)."""
 
 from pathlib import Path
 
@@ -10,12 +10,12 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
-from sphcore.logs import step_logging  # noqa: E402
 from sphcore.post.metrics import read_metrics  # noqa: E402
 from sphcore.post.tables import write_csv  # noqa: E402
-from sphcore.present.figures import save_figure  # noqa: E402
-from sphcore.present.figures_extra import fig_sensitivity  # noqa: E402
-from sphcore.sensitivity import sensitivity_table  # noqa: E402
+from sphcore.present.figures.assemble import save_figure  # noqa: E402
+from sphcore.present.figures.extra import fig_sensitivity  # noqa: E402
+from sphcore.runtime.logs import step_logging  # noqa: E402
+from sphcore.study.sensitivity import sensitivity_table  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "sensitivity table"):

@@ -1,5 +1,5 @@
 """Rule simulate: the sheared cavity run of one case (divergence policy: cavity.case.finish)
-and its ParaView sidecars (sphcore.xdmf), which point into run.h5.
+and its ParaView sidecars (sphcore.files.xdmf), which point into run.h5.
 
 The policy is read from the config, not a param, so switching it reruns nothing that already
 finished.
@@ -10,10 +10,10 @@ import json
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
 from sphcore.cavity.case import run_case
-from sphcore.logs import step_logging
-from sphcore.params import params_from_dict
-from sphcore.study import case_from_params
-from sphcore.xdmf import write_xdmf
+from sphcore.files.xdmf import write_xdmf
+from sphcore.runtime.logs import step_logging
+from sphcore.schemes import params_from_dict
+from sphcore.study.config import case_from_params
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], f"simulate {sm.wildcards.scheme}/{sm.wildcards.case}"):

@@ -4,10 +4,10 @@ docs/postprocessing.md defines every column)."""
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
-from sphcore.logs import step_logging
 from sphcore.post.config import PostConfig
 from sphcore.post.study_tables import build_tables
 from sphcore.post.tables import read_profiles, write_csv
+from sphcore.runtime.logs import step_logging
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "tables") as log:

@@ -1,0 +1,347 @@
+"""The figures beyond the paper's: kinetic-energy history, convergence with resolution, the
+effect of pre-relaxation and the reference flow; each takes data and returns a Figure."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
+
+from sphcore.params import DISTRIBUTIONS
+from sphcore.post.metrics import loglog_slope
+from sphcore.present.figures.plotting import (
+    ABBREV,
+    COLOURS,
+    LINE_LABELS,
+    NAMES,
+    _edges,
+    _grid_figure,
+    _line_axes,
+    _note,
+    _plot_profile,
+    _plot_reference,
+)
+from sphcore.present.names import SCHEME_TITLES
+
+
+def fig_history(curves: Sequence[Mapping[str, Any]],
+                distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
+    """Kinetic energy against time of every case, one panel per distribution, on a log scale:
+    at 80^2 single particles near the top-right corner flare up to hundreds of U for a few
+    steps, which a linear axis would show as the only feature.
+
+    ``curves``: mappings with keys case_id, distribution, n, relaxed, t (t U/L),
+    ke (E_k / (rho0 U^2 L^2 / 2)).
+    """
+    fig, axes = _grid_figure(1, len(distributions), panel=3.0)
+    ns = sorted({int(c["n"]) for c in curves})
+    cmap = matplotlib.colormaps["viridis"]
+    colour = {n: cmap(0.85 * i / max(len(ns) - 1, 1)) for i, n in enumerate(ns)}
+    for j, d in enumerate(distributions):
+        ax = axes[0, j]
+        mine = [c for c in curves if c["distribution"] == d]
+        if not mine:
+            _note(ax, f"{d}: no run")
+            continue
+        for c in sorted(mine, key=lambda c: (c["n"], c["relaxed"], c["case_id"])):
+            ax.plot(c["t"], c["ke"], ls="--" if c["relaxed"] else "-",
+                    color=colour[int(c["n"])], lw=1.0, label=str(c["case_id"]))
+        ax.set_title(NAMES.get(d, d), fontsize=10)
+        ax.set_xlabel("t U/L")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[0, 0].set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")
+    fig.suptitle("Kinetic energy of the fluid")
+    return fig
+
+
+CONVERGENCE_METRICS = (
+    ("rms_abs_error_over_U", "field RMS of e_abs"),
+    ("v_horizontal_rms_error_over_U", "RMS error of v/U on y = L/2"),
+    ("u_vertical_rms_error_over_U", "RMS error of u/U on x = L/2"),
+)
+
+
+def fig_convergence(metrics: pd.DataFrame,
+                    distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
+    """Errors against n (log-log) per distribution, mean ± std over seeds, the fitted slope
+    of log(error) against log(n) in the legend. ``metrics``: one row per case."""
+    fig, axes = _grid_figure(1, len(CONVERGENCE_METRICS), panel=3.0)
+    base = metrics[~metrics["relaxed"].astype(bool)] if not metrics.empty else metrics
+    for j, (metric, title) in enumerate(CONVERGENCE_METRICS):
+        ax = axes[0, j]
+        drawn = positive = False
+        for d in distributions:
+            sub = base[base["distribution"] == d] if not base.empty else base
+            if sub.empty or metric not in sub:
+                continue
+            g = sub.groupby("n")[metric].agg(["mean", "std"]).reset_index()
+            positive |= bool((g["mean"] > 0).any())
+            slope = loglog_slope(sub["n"], sub[metric])
+            label = f"{ABBREV.get(d, d)} (slope {slope:.2f})" if math.isfinite(slope) \
+                else ABBREV.get(d, d)
+            ax.errorbar(g["n"], g["mean"], yerr=g["std"].fillna(0.0), marker="o", ms=4,
+                        capsize=2, color=COLOURS.get(d, "0.3"), label=label)
+            drawn = True
+        if not drawn:
+            _note(ax, "no cases")
+            continue
+        ax.set_xscale("log")
+        ax.set_yscale("log" if positive else "linear")  # an exact (zero-error) case is linear
+        ns = sorted({int(n) for n in base["n"]})
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("n (particles per side)")
+        ax.set_ylabel(f"{metric}")
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle("Convergence with resolution")
+    return fig
+
+
+def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
+                   cases: Mapping[str, str | None],
+                   relax_curve: tuple[np.ndarray, np.ndarray] | None = None) -> Figure:
+    """Pre-relaxation: profiles and errors of the relaxed case, its unrelaxed twin and the
+    regular case at the same n, and the relaxation-phase kinetic energy.
+
+    ``cases``: {"relaxed": id, "unrelaxed": id, "regular": id} (None where absent);
+    ``relax_curve``: (t U/L, E_k / (rho0 U^2 L^2 / 2)) of the relaxation run, if any.
+    """
+    fig, axes = _grid_figure(2, 2, panel=3.0)
+    style = {"relaxed": COLOURS["relaxed"], "unrelaxed": COLOURS["random"],
+             "regular": COLOURS["regular"]}
+    present = {k: v for k, v in cases.items() if v}
+    for ax, line in zip(axes[0], ("v_horizontal", "u_vertical"), strict=True):
+        drawn = ref = False
+        for role, cid in present.items():
+            sub = profiles[(profiles["case_id"] == cid) & (profiles["line"] == line)] \
+                if not profiles.empty else profiles
+            if sub.empty:
+                continue
+            _plot_profile(ax, sub, line, style.get(role, "0.3"), cid)
+            drawn = True
+            if not ref:
+                ref = _plot_reference(ax, sub, line)
+        if not drawn:
+            _note(ax, "no relaxed case in this study")
+            continue
+        _line_axes(ax, line)
+        ax.set_title(LINE_LABELS[line][2], fontsize=9)
+        ax.legend(fontsize=7)
+    ax = axes[1, 0]
+    rows = metrics[metrics["case_id"].isin(list(present.values()))] if not metrics.empty \
+        else metrics
+    if rows.empty:
+        _note(ax, "no metrics of relaxed cases")
+    else:
+        names = ("rms_abs_error_over_U", "profile_rms_error_over_U", "profile_noise_over_U")
+        width = 0.8 / max(len(present), 1)
+        for k, (role, cid) in enumerate(present.items()):
+            r = rows[rows["case_id"] == cid]
+            if r.empty:
+                continue
+            vals = [float(r.iloc[0][m]) for m in names]
+            ax.bar(np.arange(len(names)) + k * width, vals, width, label=cid,
+                   color=style.get(role, "0.3"))
+        ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2,
+                      ["field RMS\ne_abs", "centreline\nRMS error", "centreline\nnoise"],
+                      fontsize=7)
+        ax.set_ylabel("value / U")
+        ax.legend(fontsize=7)
+        ax.set_title("Errors and noise", fontsize=9)
+    ax = axes[1, 1]
+    if relax_curve is None or len(relax_curve[0]) == 0:
+        _note(ax, "no relaxation history given")
+    else:
+        ax.plot(relax_curve[0], relax_curve[1], color=COLOURS["relaxed"])
+        ax.set_yscale("log" if np.nanmin(relax_curve[1]) > 0 else "linear")
+        ax.set_xlabel("t U/L (relaxation phase)")
+        ax.set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")
+        ax.set_title("Kinetic energy during relaxation", fontsize=9)
+        ax.grid(alpha=0.3)
+    fig.suptitle("Effect of pre-relaxing a random start")
+    return fig
+
+
+def fig_reference(grid: np.ndarray, u: np.ndarray, v: np.ndarray,
+                  vortex: tuple[float, float] | None = None) -> Figure:
+    """Reference speed map |u|/U with streamlines and the primary vortex centre.
+
+    ``grid`` (G,) uniform cell-centred x/L = y/L; u, v (G, G) [iy, ix] in units of U.
+    """
+    fig = Figure(figsize=(5.2, 4.4), layout="constrained")
+    ax = fig.subplots()
+    speed = np.hypot(u, v)
+    mesh = ax.pcolormesh(_edges(grid), _edges(grid), speed, cmap="magma", shading="flat",
+                         rasterized=True)
+    ax.streamplot(grid, grid, u, v, color="w", density=1.2, linewidth=0.6, arrowsize=0.6)
+    if vortex is not None and all(math.isfinite(c) for c in vortex):
+        ax.plot(*vortex, "c+", ms=12, mew=2,
+                label=f"vortex centre ({vortex[0]:.3f}, {vortex[1]:.3f})")
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x/L")
+    ax.set_ylabel("y/L")
+    fig.colorbar(mesh, ax=ax).set_label("|u|/U")
+    ax.set_title("Reference flow (Stokes)")
+    return fig
+
+
+HEADLINE_METRICS = (("rms_abs_error_over_U", "field error, RMS of |u_SPH - u_ref| / U"),
+                    ("profile_noise_over_U", "centreline noise / U"))
+
+
+def _label_scheme_panel(ax: Any, i: int, j: int, rows: int, scheme: str, xlabel: str,
+                        ylabel: str) -> None:
+    """Grid, the scheme's title on the top row, the x label on the bottom row and the y label
+    in the first column of a metric-by-scheme panel grid (row i, column j)."""
+    ax.grid(alpha=0.3, which="both")
+    if i == 0:
+        ax.set_title(SCHEME_TITLES.get(scheme, scheme), fontsize=10)
+    if i == rows - 1:
+        ax.set_xlabel(xlabel)
+    if j == 0:
+        ax.set_ylabel(ylabel, fontsize=8)
+
+
+def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
+    """The study's answer in one figure: field error (top) and centreline noise (bottom)
+    against n for each layout, one column per scheme, shared y-axes per row; mean with the
+    min-max range over seeds as error bars. Relaxed twins and diverged runs are left out."""
+    base = metrics[(~metrics["relaxed"].astype(bool)) & (metrics["status"] == "complete")]
+    if "start" in base:
+        base = base[base["start"] == "layout"]
+    schemes = list(dict.fromkeys(base["scheme"])) or [""]
+    fig, axes = _grid_figure(len(HEADLINE_METRICS), len(schemes), panel=3.2)
+    for i, (metric, label) in enumerate(HEADLINE_METRICS):
+        for j, scheme in enumerate(schemes):
+            ax = axes[i, j]
+            sub = base[base["scheme"] == scheme]
+            for d in distributions:
+                g = sub[sub["distribution"] == d].groupby("n")[metric].agg(["mean", "min",
+                                                                             "max"])
+                if g.empty:
+                    continue
+                err = np.vstack([g["mean"] - g["min"], g["max"] - g["mean"]])
+                ax.errorbar(g.index, g["mean"], yerr=err, marker="o", ms=4, capsize=2,
+                            color=COLOURS.get(d, "0.3"), label=NAMES.get(d, d))
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ns = sorted({int(n) for n in base["n"]})
+            ax.set_xticks(ns, [str(n) for n in ns])
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            _label_scheme_panel(ax, i, j, len(HEADLINE_METRICS), scheme,
+                                "n (fluid particles per side)", label)
+            if j == 0:
+                ax.legend(fontsize=7)
+        lows = [ax.get_ylim()[0] for ax in axes[i]]
+        highs = [ax.get_ylim()[1] for ax in axes[i]]
+        for ax in axes[i]:
+            ax.set_ylim(min(lows), max(highs))
+    fig.suptitle("Error and noise against resolution, by layout and scheme")
+    return fig
+
+
+def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTIONS,
+                  spin_up_s: float | None = None) -> Figure:
+    """Field error on the common mask (top) and centreline noise (bottom) against time for
+    every layout (colour) and n (line style, darker = finer), one column per scheme; the
+    spin-up time after which claims are judged as a dashed line. Relaxed twins left out."""
+    base = series[~series["relaxed"].astype(bool)]
+    if "start" in base:
+        base = base[base["start"] == "layout"]
+    schemes = list(dict.fromkeys(base["scheme"])) or [""]
+    metrics = (("common_rms_error_over_U", "field error on the common mask / U"),
+               ("profile_noise_over_U", "centreline noise / U"))
+    fig, axes = _grid_figure(len(metrics), len(schemes), panel=3.2)
+    ns = sorted({int(n) for n in base["n"]})
+    styles = dict(zip(ns, ("dotted", "dashdot", "dashed", "solid", "solid"), strict=False))
+    for i, (metric, label) in enumerate(metrics):
+        for j, scheme in enumerate(schemes):
+            ax = axes[i, j]
+            sub = base[base["scheme"] == scheme]
+            for d in distributions:
+                for n in ns:
+                    g = sub[(sub["distribution"] == d) & (sub["n"] == n)]
+                    if g.empty or metric not in g:
+                        continue
+                    mean = g.groupby("instant").agg(t=("time_s", "mean"), v=(metric, "mean"))
+                    ax.plot(mean["t"], mean["v"], color=COLOURS.get(d, "0.3"),
+                            linestyle=styles.get(n, "solid"), lw=1.0 + 0.3 * ns.index(n),
+                            label=f"{ABBREV.get(d, d)} {n}²")
+            if spin_up_s is not None:
+                ax.axvline(spin_up_s, color="0.5", lw=0.8, ls="--")
+            ax.set_yscale("log")
+            _label_scheme_panel(ax, i, j, len(metrics), scheme, "time t [s]", label)
+        if i == 0:
+            axes[0, -1].legend(fontsize=6, ncol=3, loc="upper right")
+    fig.suptitle("Error and noise over time (claims are judged right of the dashed line)")
+    return fig
+
+
+START_NAMES = {"layout": "", "relaxed": " relaxed", "packed": " packed"}
+
+
+def fig_layout_quality(table: pd.DataFrame, nearest: Mapping[tuple[str, str], np.ndarray],
+                       n: int | None = None) -> Figure:
+    """Histograms of nearest-neighbour distance / spacing of the initial layouts at one
+    resolution (default: 60 if present, else the finest), one panel per scheme: regular,
+    pseudo-random, random and the relaxed and packed starts."""
+    ns = sorted({int(v) for v in table["n"]})
+    n = n if n is not None else (60 if 60 in ns else ns[-1])
+    schemes = list(dict.fromkeys(table["scheme"]))
+    fig, axes = _grid_figure(1, len(schemes), panel=3.4)
+    bins = np.linspace(0.0, 1.6, 41)
+    for j, scheme in enumerate(schemes):
+        ax = axes[0, j]
+        sub = table[(table["scheme"] == scheme) & (table["n"] == n)]
+        for row in sub.itertuples():
+            colour = COLOURS.get("relaxed" if row.start == "relaxed" else row.distribution,
+                                 "0.3")
+            style = "--" if row.start == "packed" else "-"
+            ax.hist(nearest[(scheme, row.case_id)], bins=bins, histtype="step", color=colour,
+                    ls=style, lw=1.2, density=True,
+                    label=f"{NAMES.get(row.distribution, row.distribution)}"
+                          f"{START_NAMES.get(row.start, '')}")
+        ax.set_xlabel("nearest-neighbour distance / spacing L/n")
+        ax.set_title(f"{SCHEME_TITLES.get(scheme, scheme)}, {n}²", fontsize=9)
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.set_ylabel("probability density")
+            ax.legend(fontsize=7)
+    fig.suptitle("Initial layouts: nearest-neighbour distances")
+    return fig
+
+
+def fig_sensitivity(table: pd.DataFrame) -> Figure:
+    """The ratio error(80²)/error(60²) (left) and noise(80²)/noise(60²) (right) per variant
+    and layout, both schemes: above 1 means "80² is worse"."""
+    fig, axes = _grid_figure(1, 2, panel=3.6)
+    labels = list(dict.fromkeys(table["scheme"] + ": " + table["variant"]))
+    for j, (metric, title) in enumerate((("rms_abs_error_over_U", "field error"),
+                                         ("profile_noise_over_U", "centreline noise"))):
+        ax = axes[0, j]
+        for k, d in enumerate(dict.fromkeys(table["distribution"])):
+            sub = table[table["distribution"] == d]
+            pos = [labels.index(f"{r.scheme}: {r.variant}") + 0.2 * k for r in sub.itertuples()]
+            ax.barh(pos, sub[f"{metric}_ratio_80_60"], height=0.2,
+                    color=COLOURS.get(d, "0.3"), label=NAMES.get(d, d))
+        ax.axvline(1.0, color="k", lw=0.8)
+        ax.set_yticks(range(len(labels)), labels, fontsize=7)
+        ax.set_xlabel(f"{title} 80² / 60²")
+        ax.grid(alpha=0.3, axis="x")
+        if j == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle("Is 80² worse than 60²? Ratios per variant (> 1: worse)")
+    return fig

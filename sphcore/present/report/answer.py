@@ -1,0 +1,283 @@
+"""Page 1 of the report: the answer to "regular or random?" per scheme in a few sentences
+generated from the tables (run health: report_health), and the verdict matrix
+(claims x schemes, with and without the 80^2 runs); the claims page is report_claims."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import pandas as pd
+
+from sphcore.present.names import SCHEME_IN_TEXT, SCHEME_TITLES
+from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, claims_detail
+from sphcore.present.report.formatting import column_formatter
+from sphcore.present.report.health import (
+    Doubt,
+    _finite,
+    _num2,
+    claim_cases,
+    doubts,
+    health_sentence,
+    resting_claims,
+)
+
+BIAS = "profile_bias_over_U"
+PROFILE_ERROR = "profile_rms_error_over_U"
+# the finest resolution a claim may be judged on without the doubtful runs
+DROPPED_N = 80
+# max |u|/U of the final state above which a run has a flaring particle
+def post_config(config: Mapping[str, Any]):
+    """PostConfig from the configuration's postprocessing block (keys it knows only)."""
+    from sphcore.post.config import PostConfig
+
+    known = {f.name for f in dataclasses.fields(PostConfig)}
+    block = dict(config.get("postprocessing") or {})
+    return PostConfig.from_dict({k: v for k, v in block.items() if k in known})
+
+
+def without_n(series: pd.DataFrame | None, config: Mapping[str, Any], n: int = DROPPED_N,
+              notes: list[str] | None = None) -> pd.DataFrame | None:
+    """The claims re-judged on the metrics over time without the n x n runs (the same
+    function as the tables step: sphcore.post.verdicts.evaluate_per_scheme), or None when
+    the series is missing or has no such runs."""
+    if series is None or series.empty or "n" not in series or not (series["n"] == n).any():
+        return None
+    from sphcore.post.verdicts import evaluate_per_scheme
+
+    try:
+        claims, _, _ = evaluate_per_scheme(series[series["n"] != n].reset_index(drop=True),
+                                           post_config(config))
+    except (KeyError, ValueError) as exc:
+        if notes is not None:
+            notes.append(f"The claims without the {n}² runs could not be evaluated ({exc}).")
+        return None
+    return claims
+
+
+def _g(groups: pd.DataFrame, scheme: str, dist: str, n: int, col: str,
+       relaxed: bool = False) -> float:
+    if col not in groups:
+        return math.nan
+    sel = groups[(groups["scheme"] == scheme) & (groups["distribution"] == dist)
+                 & (groups["n"] == n) & (groups["start"] == ("relaxed" if relaxed else "layout"))
+                 & (groups["complete"] > 0)]
+    return float(sel[col].iloc[0]) if len(sel) else math.nan
+
+
+def range_text(values: Sequence[float]) -> str:
+    """'0.00055–0.0023' in one notation (column_formatter, two significant digits)."""
+    v = _finite(values)
+    if not v:
+        return "–"
+    f = column_formatter([min(v), max(v)], 2)
+    lo, hi = f(min(v)), f(max(v))
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+def times_range(values: Sequence[float]) -> str:
+    """'8.7–15×' (or '1.2×' when the range collapses)."""
+    v = _finite(values)
+    if not v:
+        return "–"
+    lo, hi = _num2(min(v)), _num2(max(v))
+    if lo != hi and "." in lo + hi and max(v) < 10:
+        lo, hi = (f"{x:.{max(len(lo.split('.')[-1]) if '.' in lo else 0, 1)}f}"
+                  for x in (min(v), max(v)))
+    return f"{lo}×" if lo == hi else f"{lo}–{hi}×"
+
+
+def percent_range(ratios: Sequence[float]) -> str:
+    """Ratios as signed per-cent changes: '−8 % to +3 %'."""
+    v = _finite(ratios)
+    if not v:
+        return "–"
+
+    def pc(r: float) -> str:
+        d = round(100 * (r - 1))
+        return f"{'+' if d > 0 else ('−' if d < 0 else '±')}{abs(d)}\u00a0%"
+    lo, hi = pc(min(v)), pc(max(v))
+    return lo if lo == hi else f"{lo} to {hi}"
+
+
+def _n_text(ns: Sequence[int], every: bool, low: int) -> str:
+    """'n ≥ 40' (every resolution from ``low`` on), '40²–60²' or '60²'."""
+    if every and len(ns) > 1:
+        return f"n ≥ {low}"
+    return f"{ns[0]}²" if len(ns) == 1 else f"{ns[0]}²–{ns[-1]}²"
+
+
+def _ratio_sentence(kind: str, ratios: Mapping[str, Sequence[float]], where: str) -> str:
+    """'at 40²–60² pseudo-random is 8.6–15× and random 18–33× as noisy as regular' and the
+    like (without 'at ...' when ``where`` is empty)."""
+    pr, ra = ratios["pseudorandom"], ratios["random"]
+    at = f"at {where} " if where else ""
+    if kind == "noise":
+        return (f"{at}pseudo-random is {times_range(pr)} and random "
+                f"{times_range(ra)} as noisy as regular")
+    flat = _finite([*pr, *ra])
+    if flat and (max(flat) > 2 or min(flat) < 0.5):
+        return (f"{at}pseudo-random has {times_range(pr)} and random "
+                f"{times_range(ra)} the error of regular")
+    return (f"{at}pseudo-random is {percent_range(pr)} and random "
+            f"{percent_range(ra)} off regular")
+
+
+def _log_spread(values: Sequence[float]) -> float:
+    v = [abs(math.log(x)) for x in _finite(values) if x > 0]
+    return max(v) if v else math.nan
+
+
+def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
+                     affected: Sequence[int]) -> list[str]:
+    """Three or four plain sentences answering "regular or random?" for one scheme. Ranges
+    over n >= claim_min_n leave out the resolutions whose runs are artefacts and give those
+    apart."""
+    sub = groups[(groups["scheme"] == scheme) & (groups["start"] == "layout")]
+    ns = sorted(int(n) for n in set(sub["n"]))
+    high = [n for n in ns if n >= cfg.claim_min_n] or ns
+    bad_n = {n for _, n, _ in doubt.groups} | set(doubt.over_limit)
+    clean = [n for n in high if n not in bad_n] or high
+    odd = [n for n in high if n not in clean]
+    out = []
+
+    def ratios(col: str, among: Sequence[int]) -> dict[str, list[float]]:
+        return {d: [_g(groups, scheme, d, n, col) / _g(groups, scheme, "regular", n, col)
+                    for n in among] for d in ("pseudorandom", "random")}
+
+    def aside(kind: str, col: str) -> str:
+        """'; at 80², where the runs are artefacts: 2.6× and 4.2×'"""
+        if not odd:
+            return ""
+        r = ratios(col, odd)
+        pr, ra = r["pseudorandom"], r["random"]
+        big = kind == "noise" or any(x > 2 or x < 0.5 for x in _finite([*pr, *ra]))
+        text = (lambda v: times_range(v)) if big else percent_range
+        return (f"; at {', '.join(f'{n}²' for n in odd)}, where the runs are artefacts, "
+                f"{text(pr)} and {text(ra)}")
+
+    where = _n_text(clean, clean == high, cfg.claim_min_n)
+    noise = ratios(NOISE, clean)
+    flat = _finite(noise["pseudorandom"] + noise["random"])
+    if flat:
+        verb = "separates the layouts" if min(flat) > 2 else (
+            "barely separates the layouts" if _log_spread(flat) < math.log(1.25)
+            else "separates the layouts somewhat")
+        reg = _finite([_g(groups, scheme, "regular", n, NOISE) for n in clean])
+        level = f" ({range_text(reg)} U)" if reg else ""
+        out.append(f"Centreline noise {verb}: {_ratio_sentence('noise', noise, where)}"
+                   f"{level}{aside('noise', NOISE)}.")
+    err = ratios(ERROR, clean)
+    flat_e = _finite(err["pseudorandom"] + err["random"])
+    if flat_e:
+        spread = _log_spread(flat_e)
+        noise_min = min((abs(math.log(x)) for x in flat if x > 0), default=math.nan)
+        how = ("differs far less" if spread < math.log(1.25) else
+               "separates them less" if spread < 0.5 * noise_min else
+               "also separates the layouts")
+        out.append(f"The field error (RMS over the common mask) {how}: "
+                   f"{_ratio_sentence('error', err, where)}{aside('error', ERROR)}.")
+    parts = []
+    if 20 in ns and 40 in ns:
+        drop = _finite([_g(groups, scheme, d, 20, ERROR) / _g(groups, scheme, d, 40, ERROR)
+                        for d in ("regular", "pseudorandom", "random")])
+        if drop and min(drop) > 1:
+            parts.append(f"from 20² to 40² the error falls {times_range(drop)}")
+        elif drop:
+            parts.append(f"from 20² to 40² the error changes by a factor "
+                         f"{times_range([1 / x for x in drop if x > 0])}")
+    reg_err = [(n, _g(groups, scheme, "regular", n, ERROR)) for n in high]
+    reg_err = [(n, e) for n, e in reg_err if math.isfinite(e)]
+    if reg_err:
+        f = column_formatter([e for _, e in reg_err], 2)
+        parts.append(("then regular's is " if parts else "regular's error is ")
+                     + ", ".join(f(e) for _, e in reg_err) + " U at "
+                     + ", ".join(f"{n}²" for n, _ in reg_err))
+    text = ", ".join(parts)
+    fine = cfg.claim_fine_n if cfg.claim_fine_n in ns else (high[-1] if high else None)
+    bias = _g(groups, scheme, "regular", fine, BIAS) if fine else math.nan
+    nz = _g(groups, scheme, "regular", fine, NOISE) if fine else math.nan
+    if math.isfinite(bias) and math.isfinite(nz):
+        big, small = ("bias", "noise") if bias > nz else ("noise", "bias")
+        vals = {"bias": bias, "noise": nz}
+        what = ", the smooth fit against the reference" if big == "bias" else ""
+        text += (f"{': at' if text else 'At'} {fine}² its centreline error is mostly {big} "
+                 f"({_num2(vals[big])} U{what}), not {small} ({_num2(vals[small])} U)")
+    if text:
+        out.append(text[0].upper() + text[1:] + ".")
+    out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance))
+    return out
+
+
+def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
+                 doubtful: bool) -> dict[str, Any]:
+    if row is None:
+        return {"verdict": "not judged", "badge": "none", "lines": []}
+    verdict = str(row.get("verdict", "")).strip()
+    seeds = int(row.get("seeds", 1) or 1) if pd.notna(row.get("seeds", 1)) else 1
+    holds = str(row.get("holds_at", "")).strip()
+    seeds_text = "one seed" if seeds <= 1 else f"{seeds} seeds"
+    lines = [f"{holds} · {seeds_text}" if holds else seeds_text]
+    if no80 is not None:
+        v = str(no80.get("verdict", "")).strip()
+        if cid == 4 and v == "undecided":
+            v = "cannot be judged"
+        lines.append(f"without 80²: {v}")
+    return {"verdict": verdict, "badge": VERDICT_CLASSES.get(verdict, "none"), "lines": lines,
+            "doubtful": doubtful}
+
+
+def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
+                   no80: pd.DataFrame | None, parts: pd.DataFrame | None,
+                   schemes: Sequence[str], config: Mapping[str, Any],
+                   timestep: Mapping[str, Any]) -> dict[str, Any]:
+    """Page 1 and the claims page as template data."""
+    cfg = post_config(config)
+    resolutions = sorted(int(n) for n in set(groups["n"])) if len(groups) else []
+    claim_ids = sorted({int(c) for c in claims["claim_id"]}) if claims is not None \
+        and not claims.empty else []
+    texts = {}
+    if claims is not None and not claims.empty:
+        for _, r in claims.iterrows():
+            texts.setdefault(int(r["claim_id"]), str(r.get("claim", "")))
+    per_scheme = []
+    doubtful: dict[str, set[int]] = {}
+    for s in schemes:
+        d = doubts(groups, s, timestep)
+        touched = {cid for cid in claim_ids if claim_cases(cid, resolutions, cfg) & d.groups}
+        changed = set()
+        for cid in claim_ids:
+            a, b = _row(claims, s, cid), _row(no80, s, cid)
+            if a is not None and b is not None and a["verdict"] != b["verdict"]:
+                changed.add(cid)
+        affected = resting_claims(claim_ids, resolutions, cfg, d, changed, parts, s)
+        doubtful[s] = touched
+        per_scheme.append({
+            "scheme": s, "title": SCHEME_TITLES.get(s, s),
+            "name": SCHEME_IN_TEXT.get(s, s),
+            "sentences": scheme_sentences(groups, s, cfg, d, affected),
+            "doubt": d, "affected": affected,
+        })
+    matrix = []
+    for cid in claim_ids:
+        matrix.append({"id": cid, "claim": texts.get(cid, ""),
+                       "cells": [verdict_cell(_row(claims, s, cid), _row(no80, s, cid), cid,
+                                              cid in doubtful.get(s, set()))
+                                 for s in schemes]})
+    seeds = sorted({int(x) for x in claims["seeds"]}) if claims is not None and \
+        "seeds" in claims and not claims.empty else []
+    one_seed = bool(seeds) and max(seeds) <= 1
+    return {
+        "schemes": per_scheme,
+        "matrix": matrix,
+        "one_seed": one_seed,
+        "seeds": seeds,
+        "no80": no80 is not None,
+        "averaged": int(claims["averaged_instants"].max()) if claims is not None and
+        "averaged_instants" in claims and not claims.empty else None,
+        "detail": claims_detail(claims, parts, no80, schemes, claim_ids, texts),
+        "spin_up_s": cfg.spin_up_s,
+        "claim_min_n": cfg.claim_min_n,
+    }

@@ -1,0 +1,2 @@
+"""The study set-up: the configuration's validation and the case table (config), and the
+sensitivity variants and their table (sensitivity). No Snakemake inside."""
