@@ -48,7 +48,8 @@ class Band:
 
 def particle_band(x: np.ndarray, v: np.ndarray, line: str, spacing: float,
                   halfwidth: float = 0.5) -> Band:
-    """Fluid particles within ``halfwidth`` * spacing of a centreline (inclusive).
+    """Fluid particles within ``halfwidth`` * spacing of a centreline (inclusive;
+    docs/postprocessing.md, "Centreline profiles").
 
     x (N, 2) in x/L, y/L; v (N, 2) in u/U, v/U; spacing = Delta/L = 1/n.
     """
@@ -78,7 +79,7 @@ def band_noise(coordinate: np.ndarray, value: np.ndarray, offset: np.ndarray | N
 
     With too few points (N - p < 3) the model shrinks, first lowering the cross degree, then
     the along-line degree, until N - p >= 3; ``n_params`` says what was used. NaN if even a
-    constant cannot be fitted so.
+    constant cannot be fitted so. (docs/postprocessing.md, "Noise of a particle band")
     """
     coordinate = np.asarray(coordinate, dtype=float)
     value = np.asarray(value, dtype=float)

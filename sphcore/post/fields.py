@@ -51,7 +51,8 @@ class CaseFields:
 
     @property
     def valid(self) -> np.ndarray:
-        """Grid points with kernel sum >= kernel_sum_min."""
+        """Grid points with kernel sum >= kernel_sum_min (docs/postprocessing.md, "Errors on
+        the grid")."""
         return self.kernel_sum >= self.config.kernel_sum_min
 
     @property
@@ -64,17 +65,20 @@ class CaseFields:
 
     @property
     def rel_valid(self) -> np.ndarray:
-        """Grid points where e_rel is defined: valid and |u_ref| >= rel_floor U."""
+        """Grid points where e_rel is defined: valid and |u_ref| >= rel_floor U
+        (docs/postprocessing.md, "Errors on the grid")."""
         return self.valid & (self.speed_ref >= self.config.rel_floor)
 
     @property
     def e_abs(self) -> np.ndarray:
-        """| |u_SPH| - |u_ref| | / U, NaN where masked."""
+        """| |u_SPH| - |u_ref| | / U, NaN where masked (docs/postprocessing.md, "Errors on the
+        grid")."""
         return np.where(self.valid, np.abs(self.speed_sph - self.speed_ref), np.nan)
 
     @property
     def e_rel(self) -> np.ndarray:
-        """| |u_SPH| - |u_ref| | / |u_ref|, NaN where masked."""
+        """| |u_SPH| - |u_ref| | / |u_ref|, NaN where masked (docs/postprocessing.md, "Errors on
+        the grid")."""
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.abs(self.speed_sph - self.speed_ref) / self.speed_ref
         return np.where(self.rel_valid, rel, np.nan)
@@ -127,7 +131,10 @@ def series_states(run: RunData) -> list[dict[str, Any]]:
 def compute_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig | None = None,
                  states: list[dict[str, Any]] | None = None) -> CaseFields:
     """Interpolate a run to the grid and the centrelines and compare with the reference;
-    averaged over ``states`` (default: the last ``average_last`` stored states)."""
+    averaged over ``states`` (default: the last ``average_last`` stored states). The noise
+    floor is the band's fit applied to the reference at the band's particles
+    (docs/postprocessing.md, "Noise of a particle band"), the bias the RMS of the band's fit
+    minus that reference (docs/postprocessing.md, "Every stored instant")."""
     cfg = config or PostConfig()
     meta = _case_meta(run)
     sc = run_scales(run)

@@ -51,7 +51,8 @@ def case_history_curve(fields: CaseFields) -> tuple[np.ndarray, np.ndarray]:
 def kinetic_energy_window(time: np.ndarray, energy: np.ndarray, fraction: float = 0.1
                           ) -> tuple[float, float]:
     """(drift, relative std) of the energy over the entries with t >= (1 - fraction) t_end:
-    drift = (E_end - E_first) / E_end, relative std = std / mean (both dimensionless)."""
+    drift = (E_end - E_first) / E_end, relative std = std / mean (both dimensionless;
+    docs/postprocessing.md, "Metrics")."""
     time = np.asarray(time, dtype=float)
     energy = np.asarray(energy, dtype=float)
     ok = np.isfinite(time) & np.isfinite(energy)
@@ -68,7 +69,8 @@ def kinetic_energy_window(time: np.ndarray, energy: np.ndarray, fraction: float 
 
 def kinetic_energy_change(time: np.ndarray, energy: np.ndarray, fraction: float) -> float:
     """(KE(end) - KE(end - fraction * t_end)) / KE(end): how much the kinetic energy still
-    changed over the last ``fraction`` of the run (NaN without a history)."""
+    changed over the last ``fraction`` of the run (NaN without a history;
+    docs/postprocessing.md, "Steadiness")."""
     time, energy = np.asarray(time, dtype=float), np.asarray(energy, dtype=float)
     ok = np.isfinite(time) & np.isfinite(energy)
     if ok.sum() < 2 or energy[ok][-1] == 0:
@@ -79,7 +81,8 @@ def kinetic_energy_change(time: np.ndarray, energy: np.ndarray, fraction: float)
 
 
 def case_metrics(fields: CaseFields) -> dict[str, Any]:
-    """The per-case metrics (docs/postprocessing.md defines each one)."""
+    """The per-case metrics (docs/postprocessing.md defines each one: "Metrics", and the
+    per-instant ones in "Every stored instant")."""
     m = fields.meta
     out: dict[str, Any] = {k: m[k] for k in ID_COLUMNS}
     e_abs = fields.e_abs

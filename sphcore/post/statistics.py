@@ -28,11 +28,13 @@ class Interval:
         return self.n > 1 and math.isfinite(self.lo) and math.isfinite(self.hi)
 
     def above(self, threshold: float) -> bool:
-        """The whole interval lies above threshold (the point value with one value)."""
+        """The whole interval lies above threshold (the point value with one value;
+        docs/postprocessing.md, "Parts and answers")."""
         return (self.lo if self.spread else self.value) > threshold
 
     def below(self, threshold: float) -> bool:
-        """The whole interval lies below threshold (the point value with one value)."""
+        """The whole interval lies below threshold (the point value with one value;
+        docs/postprocessing.md, "Parts and answers")."""
         return (self.hi if self.spread else self.value) < threshold
 
 
@@ -47,7 +49,8 @@ def _clean(values) -> np.ndarray:
 
 def mean_interval(values, confidence: float = CONFIDENCE,
                   samples: int = BOOTSTRAP_SAMPLES) -> Interval:
-    """The mean and its percentile-bootstrap interval (NaN bounds with fewer than 2 values)."""
+    """The mean and its percentile-bootstrap interval (NaN bounds with fewer than 2 values;
+    docs/postprocessing.md, "Bootstrap interval of a mean")."""
     a = _clean(values)
     if a.size == 0:
         return Interval(math.nan, math.nan, math.nan, 0)
@@ -64,7 +67,8 @@ def ratio_interval(num, den, paired: bool, confidence: float = CONFIDENCE,
     """mean(num)/mean(den) with a percentile-bootstrap interval. ``paired``: num[k] and
     den[k] belong to the same seed and are resampled together (the seed-to-seed variation that
     both sides share then cancels); otherwise each side is resampled on its own. A side with a
-    single value is held fixed; with single values on both sides the bounds are NaN."""
+    single value is held fixed; with single values on both sides the bounds are NaN
+    (docs/postprocessing.md, "Bootstrap interval of a ratio")."""
     a, b = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
     if paired:
         keep = np.isfinite(a) & np.isfinite(b)
@@ -90,7 +94,8 @@ def ratio_interval(num, den, paired: bool, confidence: float = CONFIDENCE,
 
 
 def wilson_interval(events: int, trials: int, confidence: float = CONFIDENCE) -> Interval:
-    """The rate events/trials with its Wilson score interval (NaN for no trials)."""
+    """The rate events/trials with its Wilson score interval (NaN for no trials;
+    docs/postprocessing.md, "Wilson interval")."""
     if trials <= 0:
         return Interval(math.nan, math.nan, math.nan, 0)
     z = _z(confidence)

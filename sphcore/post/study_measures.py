@@ -15,7 +15,8 @@ from .verdicts import PRIMARY_ERROR
 
 
 def common_mask(grids: Sequence[np.ndarray]) -> np.ndarray:
-    """The grid points valid in every one of ``grids`` (boolean arrays of one shape)."""
+    """The grid points valid in every one of ``grids`` (boolean arrays of one shape;
+    docs/postprocessing.md, "The three masks")."""
     mask = np.ones_like(grids[0], dtype=bool)
     for g in grids:
         mask &= np.asarray(g, dtype=bool)
@@ -24,13 +25,15 @@ def common_mask(grids: Sequence[np.ndarray]) -> np.ndarray:
 
 def lid_corner_mask(grid: np.ndarray, radius: float) -> np.ndarray:
     """True away from the two lid corners: grid points farther than ``radius`` (units of L)
-    from (0, 1) and (1, 1); [iy, ix] on the cell-centred grid x/L = y/L = ``grid``."""
+    from (0, 1) and (1, 1); [iy, ix] on the cell-centred grid x/L = y/L = ``grid``
+    (docs/postprocessing.md, "Every stored instant")."""
     x, y = np.meshgrid(grid, grid, indexing="xy")
     return (np.hypot(x, y - 1.0) > radius) & (np.hypot(x - 1.0, y - 1.0) > radius)
 
 
 def masked_rms(field: np.ndarray, mask: np.ndarray) -> float:
-    """RMS of ``field`` over the points of ``mask`` (NaN when none)."""
+    """RMS of ``field`` over the points of ``mask`` (NaN when none; docs/postprocessing.md,
+    "Every stored instant")."""
     vals = np.asarray(field)[mask]
     vals = vals[np.isfinite(vals)]
     return float(np.sqrt(np.mean(vals**2))) if vals.size else math.nan
@@ -41,7 +44,7 @@ def steadiness(series: pd.DataFrame, history_change: dict[Any, float],
     """Per run: the change of the primary error over the last third of the run (last instant
     against the instant nearest 2/3 of the end time), the kinetic-energy change over the same
     span (``history_change``, keyed by (scheme, case_id)), and ``steady`` when both are within
-    ``tolerance`` in magnitude."""
+    ``tolerance`` in magnitude (docs/postprocessing.md, "Steadiness")."""
     rows = []
     for (scheme, case), g in series.groupby(["scheme", "case_id"], sort=False):
         g = g.sort_values("time_s")

@@ -41,7 +41,8 @@ def add_common_mask_measures(series: pd.DataFrame, fields_paths: Sequence[str | 
     """Add the RMS of e_abs over the common mask (the grid points valid in every complete
     case at every instant, so that every case is judged on the same area) and over the same
     mask without the lid corners, per (case, instant). Returns the table and the common
-    mask's share of the grid."""
+    mask's share of the grid (docs/postprocessing.md, "The three masks" and "Every stored
+    instant")."""
     grids = dict(read_series(path) for path in fields_paths)
     done = set(map(tuple, series.loc[series["status"] == "complete",
                                      ["scheme", "case_id"]].to_numpy()))
@@ -67,7 +68,8 @@ def add_common_mask_measures(series: pd.DataFrame, fields_paths: Sequence[str | 
 def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
                   ) -> pd.DataFrame:
     """The per-case table with the common-mask measures of the last instant and the
-    steadiness columns (error and kinetic-energy change over the last third, steady)."""
+    steadiness columns (error and kinetic-energy change over the last third, steady;
+    docs/postprocessing.md, "Steadiness")."""
     last = series.sort_values("instant").groupby(["scheme", "case_id"]).tail(1)
     keep = last[["scheme", "case_id", COMMON, COMMON_NO_CORNERS]]
     out = metrics.drop(columns=[c for c in (COMMON, COMMON_NO_CORNERS) if c in metrics])
@@ -83,7 +85,8 @@ def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
 def seed_summary(metrics: pd.DataFrame) -> pd.DataFrame:
     """Per (scheme, distribution, n, relaxed): runs, complete runs, the divergence rate with
     its 95 % Wilson interval, and for each summary metric the mean, sample std and 95 %
-    bootstrap interval of the mean over the complete runs (NaN spread with one seed)."""
+    bootstrap interval of the mean over the complete runs (NaN spread with one seed;
+    docs/postprocessing.md, "Bootstrap interval of a mean" and "Wilson interval")."""
     keys = ["scheme", "distribution", "n", "relaxed"] + (["start"] if "start" in metrics else [])
     rows = []
     for group, sub in metrics.groupby(keys, sort=False):

@@ -71,7 +71,8 @@ class Sample:
         return self._values[key]
 
     def divergence(self, dist: str, n: int, relaxed: bool = False) -> Interval:
-        """The share of diverged runs of a case group, with its Wilson interval."""
+        """The share of diverged runs of a case group, with its Wilson interval
+        (docs/postprocessing.md, "Wilson interval")."""
         sel = self._groups.get((dist, n, relaxed))
         if sel is None:
             return wilson_interval(0, 0)
@@ -91,7 +92,8 @@ def _groups(table: pd.DataFrame) -> dict[tuple, pd.DataFrame]:
 
 def answer(ratio: Interval, threshold: float) -> str:
     """yes when the ratio's interval (its value, with one seed) lies above the threshold, no
-    when below, undecided when it straddles it or cannot be computed."""
+    when below, undecided when it straddles it or cannot be computed (docs/postprocessing.md,
+    "Parts and answers")."""
     if not math.isfinite(ratio.value):
         return UNDECIDED
     if ratio.above(threshold):
@@ -104,7 +106,8 @@ def answer(ratio: Interval, threshold: float) -> str:
 def compare(sample: Sample, label: str, measure: str, num: tuple, den: tuple,
             threshold: float) -> Part:
     """Part "measure(num) / measure(den) > threshold", paired by seed when both groups ran
-    the same seeds. ``num``, ``den``: (distribution, n, relaxed)."""
+    the same seeds. ``num``, ``den``: (distribution, n, relaxed) (docs/postprocessing.md,
+    "Parts and answers")."""
     a, b = sample.values(measure, *num), sample.values(measure, *den)
     paired = len(a) > 1 and sorted(a.index) == sorted(b.index)
     if paired:
@@ -115,7 +118,8 @@ def compare(sample: Sample, label: str, measure: str, num: tuple, den: tuple,
 
 def combine(answers: Sequence[str]) -> str:
     """A claim from its parts: all yes -> reproduced, all no -> not reproduced, yes and no
-    mixed -> partly reproduced, otherwise (an undecided part, none contradicting) undecided."""
+    mixed -> partly reproduced, otherwise (an undecided part, none contradicting) undecided
+    (docs/postprocessing.md, "From parts to a verdict")."""
     yes, no = answers.count(YES), answers.count(NO)
     if yes and no:
         return "partly reproduced"
@@ -135,7 +139,8 @@ def _have(sample: Sample, groups: Sequence[tuple]) -> bool:
 
 
 def claim_order(sample: Sample, cfg: PostConfig, cid: int) -> list[Part]:
-    """Claims 1 and 2: regular least noisy / random noisiest at every n >= claim_min_n."""
+    """Claims 1 and 2: regular least noisy / random noisiest at every n >= claim_min_n
+    (docs/postprocessing.md, "Claim 1" and "Claim 2")."""
     target = "regular" if cid == 1 else "random"
     parts = []
     for n in _resolutions(sample, cfg.claim_min_n):
@@ -148,7 +153,8 @@ def claim_order(sample: Sample, cfg: PostConfig, cid: int) -> list[Part]:
 
 
 def claim_coarse(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
-    """Claim 3: error(20²)/error(40²) > claim_clear_ratio for every distribution."""
+    """Claim 3: error(20²)/error(40²) > claim_clear_ratio for every distribution
+    (docs/postprocessing.md, "Claim 3")."""
     return [compare(sample, f"{d} 20²/40²", measure, (d, 20, False), (d, 40, False),
                     cfg.claim_clear_ratio)
             for d in DISTRIBUTIONS if _have(sample, [(d, 20, False), (d, 40, False)])]
@@ -157,7 +163,7 @@ def claim_coarse(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
 def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     """Claim 4, per layout: error(80²)/error(60²) > claim_worse_ratio, a divergence at 80²
     (more frequent than at 60²) counting as lower quality; then "especially random": the
-    random ratio above every other layout's."""
+    random ratio above every other layout's (docs/postprocessing.md, "Claim 4")."""
     parts = []
     for d in DISTRIBUTIONS:
         if (d, 60) not in sample.present and (d, 80) not in sample.present:
@@ -186,7 +192,8 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
 
 
 def claim_relaxed(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
-    """Claim 5 on one measure: relaxed / unrelaxed random 60² > 1 - claim_improvement."""
+    """Claim 5 on one measure: relaxed / unrelaxed random 60² > 1 - claim_improvement
+    (docs/postprocessing.md, "Claim 5")."""
     if not _have(sample, [("random", 60, True), ("random", 60, False)]):
         return []
     return [compare(sample, "random 60² relaxed/unrelaxed", measure, ("random", 60, True),
@@ -196,7 +203,7 @@ def claim_relaxed(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
 def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     """Claim 6 on one measure: the best (lowest, mean over seeds) unrelaxed case with
     n >= claim_min_n is regular with n >= claim_fine_n, beyond the interval of the ratio
-    best-other / best-regular-fine."""
+    best-other / best-regular-fine (docs/postprocessing.md, "Claim 6")."""
     groups = [(d, n, False) for n in _resolutions(sample, cfg.claim_min_n)
               for d in DISTRIBUTIONS]
     means = {g: sample.values(measure, *g).mean() for g in groups}
@@ -223,7 +230,8 @@ class ClaimResult:
 
 
 def decide(sample: Sample, cfg: PostConfig, cid: int) -> ClaimResult:
-    """The verdict of claim ``cid`` on one sample (see the claim functions for the parts)."""
+    """The verdict of claim ``cid`` on one sample (see the claim functions for the parts) and
+    on which measures (docs/postprocessing.md, "Instants and measures")."""
     if cid in (1, 2):
         parts = claim_order(sample, cfg, cid)
         return ClaimResult(combine([p.answer for p in parts]), {NOISE: combine(
@@ -272,7 +280,7 @@ def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
 
     A diverged run is an outcome at every instant from its last stored state on and a complete
     run before it; a run that diverged before the selected instants has no values there but
-    still counts, as diverged."""
+    still counts, as diverged (docs/postprocessing.md, "Instants and measures")."""
     if "last" not in series:
         series = runs_for_claims(series)
     sub = series[series["instant"].isin(list(instants))]
@@ -289,7 +297,8 @@ def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
 
 
 def instants_after(series: pd.DataFrame, spin_up_s: float) -> list[int]:
-    """The instants whose time (largest over the runs) is at or after the spin-up time."""
+    """The instants whose time (largest over the runs) is at or after the spin-up time
+    (docs/postprocessing.md, "Instants and measures")."""
     last_times = series.groupby("instant")["time_s"].max()
     return [int(k) for k, t in last_times.items() if t >= spin_up_s - 1e-12]
 
@@ -310,7 +319,8 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
     """(claims, claim_parts, claims_over_time) for one scheme's metrics over time.
 
     The main verdict uses the measures averaged over the last ``claim_average_last`` instants;
-    every instant after ``spin_up_s`` is judged on its own for ``holds_at``."""
+    every instant after ``spin_up_s`` is judged on its own for ``holds_at``
+    (docs/postprocessing.md, "Instants and measures")."""
     cfg = cfg or PostConfig()
     scheme = str(series["scheme"].iloc[0]) if not series.empty else "paper"
     series = series.assign(relaxed=series["relaxed"].astype(bool), n=series["n"].astype(int))
