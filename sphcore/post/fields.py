@@ -86,7 +86,10 @@ def series_states(run: RunData) -> list[dict[str, Any]]:
 def compute_case(run: RunData, ref_velocity: RefVelocity, config: PostConfig | None = None,
                  states: list[dict[str, Any]] | None = None) -> CaseFields:
     """Interpolate a run to the grid and the centrelines and compare with the reference;
-    averaged over ``states`` (default: the last ``average_last`` stored states)."""
+    averaged over ``states`` (default: the last ``average_last`` stored states). The noise
+    floor is the band's fit applied to the reference at the band's particles
+    (docs/postprocessing.md, "Noise of a particle band"), the bias the RMS of the band's fit
+    minus that reference (docs/postprocessing.md, "Every stored instant")."""
     cfg = config or PostConfig()
     meta = _case_meta(run)
     sc = run_scales(run)
