@@ -4,7 +4,8 @@ states the same formulation in this project's words).
 This module was written from the formulation text alone (the quotes below are that text; the
 `tvf` and `paper` formulations were read only for symbols and the wall layout), without
 looking at the solver it is used to check. It is a plain, dense, O(N^2), vectorised NumPy
-transcription in float64, meant for small states in tests: every fluid particle i is paired with every fluid and wall particle j in
+transcription in float64, meant for small states in tests: every fluid particle i is paired with
+every fluid and wall particle j in
 (N, N + M) matrices, and masks select the pairs and the kinds of j each sum runs over.
 
 Units are SI throughout, in 2-D: positions and lengths in m, velocities in m/s, densities in

@@ -188,7 +188,8 @@ def test_every_cited_document_is_in_the_repository() -> None:
             continue
         for k, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
             for doc in DOCUMENT.findall(line):
-                if "://" in line or not (ROOT / doc).is_file():
+                # a bare name may be a path's last part under docs/ (a Path join)
+                if "://" in line or not ((ROOT / doc).is_file() or (ROOT / "docs" / doc).is_file()):
                     missing.append(f"{path.relative_to(ROOT)}:{k}: {doc}")
     assert not missing, "cited but not in the repository:\n" + "\n".join(missing)
     outside = "../" + "shared"  # a folder beside the repository (spelled so as not to match)

@@ -22,15 +22,16 @@ from numpy.polynomial import legendre
 
 from sphcore.cavity.layouts import regular_layout
 from sphcore.cavity.walls import line_walls
-from sphcore.io import RunData
-from sphcore.params import SchemeParams
+from sphcore.files.runs import RunData
 from sphcore.post import study_tables
+from sphcore.post.case_fields import CaseFields
 from sphcore.post.centrelines import Band, Profile, band_noise, particle_band
 from sphcore.post.config import PostConfig
-from sphcore.post.fields import CaseFields, compute_case
+from sphcore.post.fields import compute_case
 from sphcore.post.metrics import case_metrics, kinetic_energy_change
 from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
 from sphcore.post.verdicts import PRIMARY_ERROR
+from sphcore.schemes.paper.params import PaperParams
 
 
 def test_every_rule_and_its_tests_cite_the_same_section():
@@ -85,7 +86,7 @@ def reference(points):
 
 def band_run() -> RunData:
     """A 21 x 21 regular lattice whose particles carry reference + bias + scatter."""
-    p = SchemeParams()
+    p = PaperParams()
     length, speed = p.length, p.lid_speed
     x = regular_layout(N, length)
     xl = x / length
@@ -96,7 +97,8 @@ def band_run() -> RunData:
         ref[:, 1] + solver_bias(xl[:, 0]) + scatter(xl[:, 0]) * (ty**2 - 2 / 3)])
     wx, _ = line_walls(N, length, speed)
     mass = p.rho0 * (length / N) ** 2
-    attrs = {"case_id": "regular_21", "distribution": "regular", "n": N, "seed": 1,
+    attrs = {"scheme": "paper", "case_id": "regular_21", "distribution": "regular", "n": N,
+             "seed": 1,
              "relaxed": False, "status": "complete", "dt": p.dt, "steps": 10, "steps_done": 10,
              "spacing": length / N, "h": length / N, "particle_mass": mass,
              "params": json.dumps(p.to_dict()), "wall_seconds": 1.0,
