@@ -100,6 +100,8 @@ postprocessing:
   steady_tolerance: 0.05   # steady: KE and error change < 5 % over the last third of the run
   corner_radius: 0.1       # lid-corner regions (within 0.1 L of a top corner) left out of one
                            # error measure
+  hot_speed: 2.0           # a run ending with a particle faster than this [U] is an artefact
+                           # (run health: the claims resting on it are named)
   dpi: 200                 # PNG resolution of the figures
   animations: true         # a GIF of the particles of every run, frame strips for the report
   animation_colour_by: stripes  # animations: bands of initial rows (stripes), row, or speed

@@ -688,7 +688,8 @@ def test_report_rule_inputs() -> None:
 def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
     """Ten seeds, five random 80^2 runs diverged: the scheme's health sentence on the first
     page says so, with the count; a scheme without divergence says nothing of it."""
-    from sphcore.present.report.health import Doubt, health_sentence
+    from sphcore.post.run_health import Doubt
+    from sphcore.present.report.health import health_sentence
 
     groups = pd.DataFrame([
         {"scheme": "paper", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
@@ -698,7 +699,20 @@ def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
         {"scheme": "tvf", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
          "complete": 10, "max_speed_over_U": 1.0}])
     quiet = Doubt(unsteady=[], runs=11, hot=[], over_limit={}, groups=set())
-    paper = health_sentence(quiet, [], groups, "paper", 0.05)
+    paper = health_sentence(quiet, [], groups, "paper", 0.05, 2.0)
     assert "Runs diverged (a particle left the domain): 5 of 10 random 80²" in paper
     assert "regular" not in paper
-    assert "diverged" not in health_sentence(quiet, [], groups, "tvf", 0.05)
+    assert "diverged" not in health_sentence(quiet, [], groups, "tvf", 0.05, 2.0)
+
+
+def test_every_caption_has_one_source() -> None:
+    """The report's captions and the workflow's report() captions are the same files:
+    sphcore/present/captions/<figure>.rst, one per figure, and no second copy elsewhere."""
+    from sphcore.present.names import CAPTION_DIR, CAPTIONS
+
+    root = Path(__file__).resolve().parents[1]
+    files = {p.stem for p in CAPTION_DIR.glob("*.rst")}
+    assert files == set(CAPTIONS)
+    assert not list((root / "workflow" / "report").glob("fig*.rst"))
+    rules = (root / "workflow" / "rules" / "postprocess.smk").read_text()
+    assert rules.count("{CAPTIONS_DIR}/") >= 3 and "../report/fig" not in rules

@@ -39,6 +39,7 @@ class PostConfig:
     claim_average_last: int = 3  # the main verdict: metrics averaged over the last k instants
     steady_tolerance: float = 0.05  # steady: KE and error change < this over the last third
     corner_radius: float = 0.1  # lid-corner regions left out of one measure, in units of L
+    hot_speed: float = 2.0  # a run ending with a particle faster than this [U] has an artefact
     animations: bool = True  # a GIF of the particles of every run
     animation_colour_by: str = "stripes"  # particle colour in the animations
 
@@ -53,7 +54,7 @@ class PostConfig:
                                  f"got {value!r}")
         positive = ("rel_floor", "kernel_sum_min", "band_halfwidth", "claim_order_ratio",
                     "claim_clear_ratio", "claim_worse_ratio", "steady_tolerance",
-                    "corner_radius")
+                    "corner_radius", "hot_speed")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):

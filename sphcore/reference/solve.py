@@ -24,7 +24,7 @@ from sphcore.reference.mesh import _cavity_mesh, _check_n_cells, graded_nodes
 from sphcore.reference.sample import CavityField, Reference, _refine_extremum
 
 # Differs from a 256^2 solve by 5e-6 U on the centrelines and 2e-5 U anywhere on a 201^2
-# sample grid (corners included); 6-9 s on one core.
+# sample grid (corners included); a short solve on one core (docs/performance.md).
 DEFAULT_N_CELLS = 128
 DEFAULT_GRADING = 3.0
 
@@ -134,8 +134,8 @@ def _solve_linear(
 ) -> tuple[np.ndarray, float]:
     """Solve ``matrix x = rhs`` with ``x[fixed] = x_bc[fixed]``; return x and relative residual.
 
-    Sparse LU (SuperLU) in nested-dissection order with diagonal pivots, which is an order of
-    magnitude faster than the default column ordering for these 2-D problems, plus one step of
+    Sparse LU (SuperLU) in nested-dissection order with diagonal pivots, which is much faster
+    than the default column ordering for these 2-D problems (docs/performance.md), plus one step of
     iterative refinement; the default ``spsolve`` is the fallback should that LU fail.
     """
     a, b, _, interior = condense(matrix, rhs, x=x_bc, D=fixed)

@@ -2,8 +2,8 @@
 
 When Numba loads its registries (at a process's first compiled call, or its first load from
 the cache), ``numba.np.arraymath`` imports ``scipy.linalg.cython_blas`` only to learn whether a
-BLAS is there: 0.23 of the 0.47 s that loading takes in a one-step 80^2 run here
-(benchmarks/job_overhead.py), because it imports all of ``scipy.linalg``. The answer decides
+BLAS is there: a large part of what that loading costs a short run (benchmarks/job_overhead.py,
+docs/performance.md), because it imports all of ``scipy.linalg``. The answer decides
 one thing only (Numba 0.68's ``_HAVE_BLAS``): whether a compiled ``np.correlate`` or
 ``np.convolve`` of float arrays sums with BLAS's dot or with a loop of Numba's own. sphcore's
 compiled code calls neither (tests/test_blas_probe.py reads every compiled function's source

@@ -3,7 +3,7 @@ source file's path inside the package, not at its absolute path.
 
 Numba's own locator names a file's cache folder after its absolute directory, so a second
 checkout of the same code (another clone, a CI workspace, a copy on a cluster's shared disk)
-compiled everything again: 20 s per scheme here. Numba's freshness stamps are hashes of the
+compiled everything again, a long wait for every scheme. Numba's freshness stamps are hashes of the
 source file's content, and the cache directory itself is keyed on the hash of every compiled
 module (sphcore.runtime.numba_cache), so any checkout with the same sources may share the files.
 Selected through Numba's NUMBA_CACHE_LOCATOR_CLASSES (set by sphcore.runtime.configure).

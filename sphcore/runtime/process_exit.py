@@ -2,12 +2,13 @@
 
 At exit, CPython collects its reference cycles once more, traversing every object the
 process still holds. A process that has imported Numba holds a great many (its type
-registries, every compiled function loaded from the cache): a one-step 80^2 run spent
-0.25-0.35 s of its 1.3-1.4 s in that exit, and 0.01-0.04 s once its objects were frozen
-(benchmarks/job_overhead.py). A job whose work is done needs none of those collections.
-Freezing the objects (``gc.freeze``) in an exit handler skips them. Everything else an exit
-does still runs: the other exit handlers (logging's flush and close, h5py's), the teardown
-of the modules, and the C library's own exit, where HDF5 closes any file left open.
+registries, every compiled function loaded from the cache): a short run spent a sizeable
+share of its time in that exit, and next to none once its objects were frozen
+(benchmarks/job_overhead.py, docs/performance.md). A job whose work is done needs none of
+those collections. Freezing the objects (``gc.freeze``) in an exit handler skips them.
+Everything else an exit does still runs: the other exit handlers (logging's flush and close,
+h5py's), the teardown of the modules, and the C library's own exit, where HDF5 closes any
+file left open.
 Reference cycles left at exit are not collected, so a finalizer on one of them does not run.
 
 For entry points only (the workflow's job scripts, the ``sphcore`` command), not for a

@@ -1,12 +1,12 @@
 """Which of Numba's threading layers ran the parallel passes, and a warning for the slow one.
 
 Numba takes the first layer that loads: TBB, then OpenMP, then its own workqueue. The last is
-always there and slow: a parallel loop takes 55 us to start on it against 3-4 us on OpenMP (two
-threads, Zen 2), and a step at 80^2 on one thread takes 1.13-1.17x as long for `paper` and
-1.04-1.11x for `tvf` (measured; the results are the same bits on every layer). OpenMP comes
-with GNU's libgomp (Debian: libgomp1), TBB from PyPI (`pip install tbb`, which ran as fast as
-OpenMP here). A workflow step whose parallel loops ran on the workqueue layer says so in its
-log (sphcore.runtime.logs), and so does `sphcore run` on stderr.
+always there and slow: a parallel loop takes far longer to start on it than on OpenMP, and a
+one-thread step takes noticeably longer for both schemes (docs/performance.md; the results are
+the same bits on every layer). OpenMP comes with GNU's libgomp (Debian: libgomp1), TBB from
+PyPI (`pip install tbb`, which ran as fast as OpenMP here). A workflow step whose parallel
+loops ran on the workqueue layer says so in its log (sphcore.runtime.logs), and so does
+`sphcore run` on stderr.
 """
 
 from __future__ import annotations
@@ -30,6 +30,6 @@ def slow_layer_warning() -> str | None:
     if layer != SLOW_LAYER:
         return None
     return ("Numba runs the parallel passes on its workqueue threading layer (neither OpenMP "
-            "nor TBB could be loaded): a step takes up to 1.17x as long on one thread and more "
-            "on several. Install GNU OpenMP (Debian: apt-get install libgomp1) or TBB (pip "
+            "nor TBB could be loaded): a step takes longer on one thread and longer still on "
+            "several. Install GNU OpenMP (Debian: apt-get install libgomp1) or TBB (pip "
             "install tbb); the results do not depend on the layer.")

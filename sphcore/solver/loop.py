@@ -103,7 +103,7 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
     dt = scheme.resolved_dt(params, n_side)
     steps = scheme.resolved_steps(params, n_side) if steps is None else int(steps)
     check_run_options(steps, snapshot_every, history_every, threads)
-    import numba  # here, not at the top: writing an initial layout needs no Numba (0.45 s)
+    import numba  # here, not at the top: writing an initial layout needs no Numba (slow to load)
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     # work in cell order: neighbours then sit close in memory, which matters for random layouts

@@ -15,8 +15,8 @@ The rows of a run are stored back to back: row i holds entries start[i] .. start
 flat arrays, and the pairs of row i the first cnt[i] of the same slots (a build fills rows of
 a fixed width first, then packs them). Rows of a fixed width (room for the most candidates any
 particle has) left 60 % of every row empty, and once a run's rows outgrew the L3 cache (from
-about 120^2 particles on a 16 MB L3) the passes that stream them slowed 1.7x per particle:
-`paper` 160^2 332-448 -> 222-236 ns per particle-step, `tvf` 505-619 -> 425-442 (measured).
+about 120^2 particles on a 16 MB L3) the passes that stream them slowed markedly per particle;
+packed, the time per particle-step no longer grows with N (docs/performance.md).
 The passes index entry k of the row that starts at o as an unsigned o + k
 (solver.row_blocks.entry): signed, an offset read from memory costs a negative-index fix-up.
 """
@@ -68,7 +68,7 @@ def bin_particles(x: np.ndarray, origin_x: float, origin_y: float, cell: float, 
 def _fill_rows(x, radius, start, order, cell_of, ncx, ncy, nbr, dist, cnt):
     # Branch-free throughout: in a disordered layout whether a candidate is kept is a coin
     # toss, and the branches of a test-and-append scan and of an insertion sort mispredicted
-    # so often that a rebuild took 2.6x as long as for the lattice (measured).
+    # so often that a rebuild took far longer than for the lattice (docs/performance.md).
     n = x.shape[0]
     cap = nbr.shape[1]
     # coordinates in cell order: the inner loop then reads contiguous memory
@@ -143,7 +143,7 @@ def find_neighbours_into(x: np.ndarray, radius: float, lo: float, hi: float, nbr
 
 # Neighbour indices are unsigned: Numba then indexes with them directly, where a signed index
 # costs a negative-index fix-up on every array access of the pair loops (the tvf density and
-# acceleration passes ran 16 % and 8 % faster with uint32, measured; bit-identical).
+# acceleration passes ran faster with uint32, docs/performance.md; bit-identical).
 INDEX = np.uint32
 
 # Verlet candidate rows, back to back: row i is cand[start[i] : start[i] + ncand[i]] (INDEX,
@@ -155,7 +155,7 @@ VerletRows = namedtuple("VerletRows", ["cand", "ncand", "start", "xref", "grid",
 # (grad_i W_ij = F_ij (x_i - x_j)) at the same entries; filled by a scheme's first pass and
 # read by the later ones. The later passes form grad W from F and the separation they gather
 # anyway: the same bits as a stored gradient (one product either way) with 20 instead of 28
-# bytes per pair to write and read back (the density pass ran 1.3-1.4x faster, measured).
+# bytes per pair to write and read back (a markedly faster density pass, docs/performance.md).
 PairRows = namedtuple("PairRows", ["nbr", "cnt", "w", "f"])
 
 

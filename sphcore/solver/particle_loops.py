@@ -3,19 +3,19 @@ takes in the passes, and the serial scans that read their per-particle results b
 
 Why parallel: a loop run on the main thread alone (the kick, the drift, the copies, the
 history) reads every particle the other thread wrote in the passes and writes every particle
-it reads next. Where a VM's two cores share no cache, that traffic cost a two-thread `paper`
-80^2 step about 0.2 ms of 1.2 ms: two threads ran 1.24-1.47x faster than one, while a
-compute-only probe ran 1.9-2.0x faster in the same windows; with these loops parallel,
-1.45-1.69x (benchmarks/paired_speed.py, docs/performance.md). Nothing here changes a result:
+it reads next. Where a VM's two cores share no cache, that traffic cost a two-thread step a
+noticeable part of its time: two threads gained far less over one than a compute-only probe did
+in the same windows, and with these loops parallel they gain clearly more
+(benchmarks/paired_speed.py, docs/performance.md). Nothing here changes a result:
 each particle's values are computed as before, the minima and maxima are exact in any order,
 and the one sum whose bits depend on its order, the kinetic energy, is still summed serially
 in particle order from per-particle terms the parallel loop stores.
 
-On one thread a parallel loop still pays its launch (1-2 us with OpenMP, about 55 us on
-Numba's workqueue layer): a one-thread step took about 1 % longer with OpenMP, 7 % on the
-workqueue layer. Each such loop therefore has a ``serial_twin``, the same Python function
-compiled without threads (prange runs as range), which the step calls when Numba has one
-thread.
+On one thread a parallel loop still pays its launch (brief with OpenMP, far longer on Numba's
+workqueue layer): a one-thread step took slightly longer with OpenMP and more on the workqueue
+layer (docs/performance.md). Each such loop therefore has a ``serial_twin``, the same Python
+function compiled without threads (prange runs as range), which the step calls when Numba has
+one thread.
 """
 
 from __future__ import annotations

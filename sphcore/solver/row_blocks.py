@@ -2,41 +2,41 @@
 into a gather loop (separations x_i - x_j into contiguous scratch), a loop of pure arithmetic
 that the compiler vectorises (sqrt, the kernel with its division: 8 doubles at a time with
 AVX-512) and the compaction to the exact pairs. Fused in one loop the kernel ran one pair at a
-time: the split pass is 1.7x faster and gives the same bits (IEEE sqrt, +, x, / are exact
-per element whatever the vector width, and no sum changes order).
+time: the split pass is markedly faster (docs/performance.md) and gives the same bits (IEEE
+sqrt, +, x, / are exact per element whatever the vector width, and no sum changes order).
 
 Particles are taken in blocks of ROW_BLOCK so that each block allocates its scratch once; a
 particle's result does not depend on its block or thread. Each scratch array is allocated in a
 statement of its own in the pass (``row_scratch``, one array per call): arrays unpacked from a
 tuple (a helper returning five arrays) kept the compiler from vectorising the loops that write
-them (the paper density pass ran 1.14x and the split tvf acceleration pass 1.3x faster without
-the tuple, measured).
+them (the paper density pass and the split tvf acceleration pass ran clearly faster without the
+tuple, docs/performance.md).
 
 LLVM compiles such a loop four doubles wide (LANES) with a scalar remainder of m mod 4 entries,
 and where the row lengths vary (random layouts: 8 to 19 candidates) the remainder's length
-mispredicts: the paper density pass took 869-916 us on random rows against 668-721 on the
+mispredicts: the paper density pass took markedly longer on random rows than on the
 lattice's, whose 12 candidates leave none. The loops of pure arithmetic therefore run to
 ``padded(m)``, whole vectors, over scratch lanes no later loop reads: the same bits, and the
-random pass costs per candidate what the lattice's does (732 us, measured).
+random pass costs per candidate what the lattice's does (docs/performance.md).
 
 The tvf acceleration pass, whose pair terms gather a dozen values per neighbour, takes one of
 two forms with the same bits (tests/test_loop_forms.py). Where LLVM vectorises loops that
 gather (AVX-512; it emits gather instructions only where they are fast), the terms go into
-contiguous scratch and are summed in a second loop: on an AVX-512 core 1.17-1.19x faster than
-summing them as they are made. Elsewhere LLVM builds a gathering loop's vectors one element
-at a time, if at all, and the scratch of all eight terms is only extra stores and loads (one
-loop ran 1.14x faster on Zen 1).
+contiguous scratch and are summed in a second loop: on an AVX-512 core faster than summing
+them as they are made (docs/performance.md). Elsewhere LLVM builds a gathering loop's vectors
+one element at a time, if at all, and the scratch of all eight terms is only extra stores and
+loads (one loop ran faster on Zen 1).
 There the pass gathers only the inputs of each pair's three divisions (x_ij, V_j, rho_j,
 p_j), runs the divisions in a loop of their own, which vectorises, and then makes and sums the
-other terms: on Zen 2, 1.13-1.18x faster than one loop. Numba keys its cache on the CPU, so
-each machine compiles the form chosen for it. (The paper strain pass, three terms per pair,
+other terms: on Zen 2, faster than one loop (docs/performance.md). Numba keys its cache on the
+CPU, so each machine compiles the form chosen for it. (The paper strain pass, three terms per pair,
 runs as fast in either form there and keeps the two loops.)
 
 The density passes also keep each fluid particle's nearest fluid neighbour. Written as
 ``min(near, r if counts else inf)``, that minimum compiled to two branches per candidate, and
-wherever a row's pairs and non-pairs alternate they mispredicted: a quarter of the tvf density
-pass. ``counted_distance`` adds a penalty instead, so the minimum takes no branch, and gives the
-same minimum bit for bit (r + 0.0 = r for every distance that counts).
+wherever a row's pairs and non-pairs alternate they mispredicted, at a large cost to the tvf
+density pass. ``counted_distance`` adds a penalty instead, so the minimum takes no branch, and
+gives the same minimum bit for bit (r + 0.0 = r for every distance that counts).
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ def entry(o: int, k: int) -> int:
     """Entry k of the row that starts at entry o of the back-to-back rows (solver.neighbours),
     as an unsigned index: Numba indexes with it directly, where the signed o + k, an offset
     read from memory, costs a negative-index fix-up on every access (the paper strain pass
-    ran 1.45x slower with it, and as slowly with views of the row, measured)."""
+    ran markedly slower with it, and as slowly with views of the row; docs/performance.md)."""
     return np.uint64(o) + np.uint64(k)
 
 

@@ -62,7 +62,8 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _s
 
 
 # libyaml's safe loader where PyYAML was built with it: the config schema, which the command
-# line reads for its help texts and validation reads for its rules, parses in 5 ms, not 46.
+# line reads for its help texts and validation reads for its rules, parses far faster than
+# with PyYAML's pure-Python loader (docs/performance.md).
 _SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
@@ -98,7 +99,7 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
 
     Raises ConfigError with one sentence naming the offending key and what to do.
     """
-    # imported here: jobs that use this module only to read their case skip its 0.09 s
+    # imported here: jobs that use this module only to read their case skip its slow import
     import jsonschema
 
     schema = load_schema(schema_path)

@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+from sphcore.present.names import CAPTION_DIR as CAPTIONS_DIR
 from sphcore.present.names import FIGURE_NAMES
 from sphcore.study.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
 from sphcore.study.sensitivity import variant_params

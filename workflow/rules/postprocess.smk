@@ -76,7 +76,7 @@ rule figures:
         relax=lambda w: [relax_file(k) for k in RELAXED_KEYS if k.startswith(f"{w.scheme}/")],
     output:
         **{f"{fig}_png": report(f"results/figures/{{scheme}}/{fig}.png",
-                                caption=f"../report/{fig}.rst", category="Figures",
+                                caption=f"{CAPTIONS_DIR}/{fig}.rst", category="Figures",
                                 subcategory="{scheme}") for fig in FIGURES},
         **{f"{fig}_pdf": f"results/figures/{{scheme}}/{fig}.pdf" for fig in FIGURES},
     params:
@@ -98,7 +98,7 @@ rule headline_figure:
         metrics="results/tables/metrics.csv",
         series="results/tables/metrics_over_time.csv",
     output:
-        **{f"{fig}_png": report(f"results/figures/{fig}.png", caption=f"../report/{fig}.rst",
+        **{f"{fig}_png": report(f"results/figures/{fig}.png", caption=f"{CAPTIONS_DIR}/{fig}.rst",
                                 category="Figures") for fig in HEADLINE_FIGURES},
         **{f"{fig}_pdf": f"results/figures/{fig}.pdf" for fig in HEADLINE_FIGURES},
     params:
@@ -120,7 +120,7 @@ rule layout_quality:
         table=report("results/tables/layout_quality.csv",
                      caption="../report/table_layout_quality.rst", category="Tables"),
         png=report("results/figures/fig_layout_quality.png",
-                   caption="../report/fig_layout_quality.rst", category="Figures"),
+                   caption=f"{CAPTIONS_DIR}/fig_layout_quality.rst", category="Figures"),
         pdf="results/figures/fig_layout_quality.pdf",
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),

@@ -11,18 +11,11 @@ from typing import Any
 
 import pandas as pd
 
+from sphcore.post.run_health import Doubt, claim_cases, doubts, resting_claims
 from sphcore.present.names import SCHEME_IN_TEXT, SCHEME_TITLES
 from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, claims_detail
 from sphcore.present.report.formatting import column_formatter
-from sphcore.present.report.health import (
-    Doubt,
-    _finite,
-    _num2,
-    claim_cases,
-    doubts,
-    health_sentence,
-    resting_claims,
-)
+from sphcore.present.report.health import _finite, _num2, health_sentence
 
 BIAS = "profile_bias_over_U"
 PROFILE_ERROR = "profile_rms_error_over_U"
@@ -207,7 +200,8 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
                  f"({_num2(vals[big])} U{what}), not {small} ({_num2(vals[small])} U)")
     if text:
         out.append(text[0].upper() + text[1:] + ".")
-    out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance))
+    out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance,
+                               cfg.hot_speed))
     return out
 
 
@@ -245,7 +239,7 @@ def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
     per_scheme = []
     doubtful: dict[str, set[int]] = {}
     for s in schemes:
-        d = doubts(groups, s, timestep)
+        d = doubts(groups, s, timestep.get("viscous_ratio", {}).get(s, {}), cfg)
         touched = {cid for cid in claim_ids if claim_cases(cid, resolutions, cfg) & d.groups}
         changed = set()
         for cid in claim_ids:

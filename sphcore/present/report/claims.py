@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from sphcore.post.run_health import DECIDING
+
 VERDICT_CLASSES = {"reproduced": "ok", "not reproduced": "bad", "partly reproduced": "warn",
                    "undecided": "none"}
 ERROR = "common_rms_error_over_U"
@@ -99,9 +101,6 @@ def claims_detail(claims: pd.DataFrame | None, parts: pd.DataFrame | None,
     return rows
 
 
-# the measures whose comparisons decide each claim's verdict (sphcore.post.verdicts.decide)
-DECIDING = {1: (NOISE,), 2: (NOISE,), 3: (ERROR,), 4: (ERROR,), 5: (ERROR, NOISE),
-            6: (ERROR, NOISE)}
 MEASURE_SHORT = {
     "common_rms_error_over_U": "common RMS",
     "common_rms_error_no_lid_corners_over_U": "RMS without lid corners",

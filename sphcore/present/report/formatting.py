@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from sphcore.post.config import ID_COLUMNS as CASE_ID_COLUMNS
 from sphcore.records import STATUS_COMPLETE
 
 PathLike = str | os.PathLike[str]
@@ -36,7 +37,8 @@ BEST_RULES: dict[str, str] = {
 }
 
 # Columns that identify a case rather than measure it (never marked, never averaged).
-ID_COLUMNS = ("scheme", "case_id", "distribution", "n", "seed", "relaxed", "status", "parent")
+# a table's identifying columns (post's case ids, the run's status and a twin's parent)
+ID_COLUMNS = (*CASE_ID_COLUMNS, "status", "parent")
 
 # Printed width of one character of table text [mm] at the report's table font size (7.5 pt
 # DejaVu Sans: digits are 0.636 em, bold ones 0.696 em) and of a cell's padding and rules.

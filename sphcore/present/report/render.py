@@ -208,7 +208,7 @@ def gather(
         "literature": LITERATURE,
         "figures": figures_ctx,
         "tables": tables,
-        "doubts": doubts_context(groups, answer, timestep, numbers),
+        "doubts": doubts_context(groups, answer, timestep, numbers, post_config(config)),
         "bias": bias_context(groups, schemes, cfg),
         "n_seeds": n_seeds,
         "relaxation": relaxation,
@@ -226,7 +226,8 @@ def gather(
 
 
 def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
-                   timestep: Mapping[str, Any], numbers: Mapping[str, str]) -> dict[str, Any]:
+                   timestep: Mapping[str, Any], numbers: Mapping[str, str],
+                   cfg: Any) -> dict[str, Any]:
     """Per scheme, the facts of the doubtful runs for section 4 (from the metrics table)."""
     out = []
     for entry in answer["schemes"]:
@@ -259,7 +260,7 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
             facts.append("not steady at the end: " + (", ".join(unsteady) if unsteady
                                                       else "none"))
         if d.hot:
-            facts.append("particles faster than 2 U at the end: " + ", ".join(
+            facts.append(f"particles faster than {cfg.hot_speed:g} U at the end: " + ", ".join(
                 f"{name} ({fmt(v, 3)} U)" for name, v in d.hot))
         out.append({"scheme": s, "facts": facts, "affected": entry["affected"],
                     "unsteady": unsteady, "title": entry["title"]})

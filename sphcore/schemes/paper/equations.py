@@ -160,7 +160,7 @@ def strain_rate(x, nbr, cnt, start, width, f, vol, v, eta, rho, p, eps, pr2, tr2
     densities, grad W = F x_ij; eps columns xx, xy, yy. Then each particle's pr2 = p/rho^2
     and tr2 = tau/rho^2 with tau = eta eps, which the force pass reads for every neighbour.
     Each row in two loops: the pair terms into contiguous scratch (vectorised with gathers),
-    then the sums in ascending j: the same bits as one loop, 1.1x faster (measured)."""
+    then the sums in ascending j: the same bits as one loop, and faster (docs/performance.md)."""
     n = cnt.shape[0]
     for b in prange(n_blocks(n)):
         txx = np.empty(width)
@@ -248,7 +248,8 @@ def fluid_rates(k_, x, v, rho, pr2, tr2, eps, mass, nbr, cnt, start, w, f, a, av
 def new_scratch(n: int) -> np.ndarray:
     """Per-particle scratch (7, N), one contiguous row per quantity: m/rho (old), p/rho^2,
     tau/rho^2 (3 rows), nearest distance, m/rho (new). (Columns of an (N, 7) array made
-    every gather a strided one: the density, strain and force passes ran 3-9 % slower.)"""
+    every gather a strided one: the density, strain and force passes ran slower;
+    docs/performance.md.)"""
     return np.empty((7, n))
 
 

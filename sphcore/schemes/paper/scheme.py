@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 # The compiled stepping (paper_equations: evaluate and the leapfrog around it) is imported
 # when a run starts, not with this module: writing an initial layout needs only the facts
-# and limits below, and importing Numba cost each of those jobs 0.3-0.5 s (measured).
+# and limits below, and importing Numba slowed each of those jobs (docs/performance.md).
 
 NAME = "paper"
 PARAMS = PaperParams

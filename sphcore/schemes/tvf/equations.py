@@ -135,7 +135,7 @@ def density_pass(x, cand, ncand, start, width, h, n_fluid, mass, c0, rho0, vol, 
                 r = rs[c]
                 wij = ws[c]
                 total += wij
-                # branch-free (& not the short-circuit `and`: 10 % of the pass): always write,
+                # branch-free (& not the short-circuit `and`, which cost the pass): always write,
                 # advance only for a pair; a penalty in the minimum, not a ternary (row_blocks)
                 keep = (0.0 < r) & (r < radius)
                 near = min(near, counted_distance(r, (j < n_fluid) & keep))
