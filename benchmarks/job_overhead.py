@@ -13,10 +13,7 @@ Measures (best of ``repeats``, seconds of wall time):
   simulate job costs beyond its time stepping; and the same process in phases (best of
   ``repeats`` each, so they need not add up to the total): importing NumPy and h5py,
   importing Numba, sphcore's modules, Numba's type registries at the first dispatch, the
-  rest (the cache load, the layout, one step, writing) and the exit; then the same body
-  ended with the shutdown's garbage collections (sphcore.runtime.process_exit), and with Numba's
-  registries importing SciPy's BLAS to check that it is there (sphcore.runtime.blas_probe), both of
-  which the job scripts skip;
+  rest (the cache load, the layout, one step, writing) and the exit;
 - ``fields``, an 80^2 case of a finished study (``--study``): the whole fields step (imports,
   reading the run and the reference, interpolation of every stored state, writing), ended
   as its job ends.
@@ -60,13 +57,6 @@ use_keyed_cache()  # the job scripts' compiled-code cache (sphcore.runtime.confi
 import numba
 t2 = time.perf_counter()
 import sys
-from sphcore.runtime.blas_probe import skip_numba_blas_probe
-from sphcore.runtime.process_exit import skip_final_collections
-# as the job scripts do (workflow/scripts/_repo_path.py), unless told otherwise
-if "collect" not in sys.argv[3]:
-    skip_final_collections()
-if "probe" not in sys.argv[3]:
-    skip_numba_blas_probe()
 from sphcore.cavity.case import run_case
 from sphcore.schemes import params_from_dict
 from sphcore.study.config import CaseSpec
@@ -87,12 +77,9 @@ PHASES = ("import numpy, h5py", "import numba", "sphcore modules", "Numba regist
           "cache load, layout, step, write", "exit")
 
 
-def job_body(py: str, scheme: str, out: str, repeats: int, unlike_a_job: str = "-"
-             ) -> dict[str, float]:
-    """Best wall time [s] of the simulate job's body in a fresh process, and of each phase;
-    ``unlike_a_job``: "collect" ends it with the shutdown's collections, "probe" loads Numba's
-    registries with SciPy's BLAS probe, both of which a job script skips."""
-    cmd = [py, "-c", JOB_BODY, scheme, out, unlike_a_job]
+def job_body(py: str, scheme: str, out: str, repeats: int) -> dict[str, float]:
+    """Best wall time [s] of the simulate job's body in a fresh process, and of each phase."""
+    cmd = [py, "-c", JOB_BODY, scheme, out]
     subprocess.run(cmd, check=True, capture_output=True)  # may compile (a new source hash)
     best = {"total": float("inf"), **{p: float("inf") for p in PHASES}}
     for _ in range(repeats):
@@ -138,12 +125,6 @@ def main() -> None:
             body = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats)
             rows[f"simulate job body, {scheme} 80^2"] = body.pop("total")
             rows.update({f"  {scheme} phase: {name}": value for name, value in body.items()})
-            collect = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats, "collect")
-            rows[f"  the same with the shutdown's collections, {scheme}"] = collect["total"]
-            rows[f"  {scheme} phase: exit with them"] = collect["exit"]
-            probe = job_body(py, scheme, f"{tmp}/{scheme}_job.h5", args.repeats, "probe")
-            rows[f"  the same with SciPy's BLAS probe, {scheme}"] = probe["total"]
-            rows[f"  {scheme} phase: Numba registries with it"] = probe["Numba registries"]
     run = args.study / "runs" / "paper" / "regular_80" / "run.h5"
     reference = args.study / "reference" / "stokes.h5"
     if run.is_file() and reference.is_file():

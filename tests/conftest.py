@@ -7,8 +7,8 @@ import pytest
 from sphcore.runtime import configure
 from sphcore.schemes.paper.params import PaperParams
 
-# the test process runs compiled code as a job does: Numba's keyed cache (not a job's exit)
-configure(job=False)
+# the test process runs compiled code as a job does: from Numba's keyed cache
+configure()
 
 
 @pytest.fixture

@@ -169,7 +169,7 @@ def test_importing_sphcore_changes_no_environment_variable() -> None:
     assert res.stdout.strip() == "[]"
     # and the entry points' one call does set them
     res = subprocess.run([sys.executable, "-c", "import os, sphcore.runtime as r\n"
-                          "r.configure(job=False)\nprint(os.environ['NUMBA_CACHE_DIR'])"],
+                          "r.configure()\nprint(os.environ['NUMBA_CACHE_DIR'])"],
                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
     assert res.returncode == 0 and "sphcore" in res.stdout, res.stderr[-2000:]
 

@@ -60,7 +60,7 @@ def triple(x):
 
 USE_PROBE = """
 import sphcore.runtime
-sphcore.runtime.configure(job=False)
+sphcore.runtime.configure()
 from sphcore import cache_probe
 assert cache_probe.__file__.startswith(__import__("sys").argv[1]), cache_probe.__file__
 assert cache_probe.triple(2.0) == 6.0
@@ -89,7 +89,7 @@ def test_a_second_checkout_of_the_same_sources_reuses_the_compiled_code(tmp_path
 RUN_BOTH_SCHEMES = """
 import importlib
 import sphcore.runtime
-sphcore.runtime.configure(job=False)
+sphcore.runtime.configure()
 from sphcore.cavity.case import initial_particles
 from sphcore.params import CaseSpec
 from sphcore.schemes import REGISTRY, get_scheme

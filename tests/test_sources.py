@@ -17,7 +17,7 @@ def cache_dir_of(package_parent: Path) -> str:
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PYTHONPATH"] = str(package_parent)
     res = subprocess.run([sys.executable, "-c", "import os, sphcore.runtime; "
-                          "sphcore.runtime.configure(job=False); "
+                          "sphcore.runtime.configure(); "
                           "print(os.environ['NUMBA_CACHE_DIR'])"],
                          capture_output=True, text=True, env=env, cwd=package_parent,
                          check=True)
