@@ -13,7 +13,7 @@ help:
 	@echo "make lint    ruff check"
 	@echo "make bench   this machine's WCSPH ceiling, the solver throughput, then the paired"
 	@echo "             measurements (two threads over one, fractions of the ceiling)"
-	@echo "make validate  tvf against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
+	@echo "make validate  tvf and delta against Ghia et al. (Re = 100) and the Stokes reference (Re = 1)"
 	@echo "make sensitivity  the sensitivity runs (dt, XSPH, c0), then the report with their section"
 
 $(BIN)/python:
@@ -45,7 +45,8 @@ sensitivity: $(STAMP)
 	$(BIN)/snakemake -j$(JOBS) all
 
 validate: $(STAMP)
-	$(BIN)/python validation/validate_tvf.py
+	$(BIN)/python validation/validate.py --scheme tvf
+	$(BIN)/python validation/validate.py --scheme delta
 
 clean:
 	rm -rf results .snakemake logs

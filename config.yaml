@@ -6,7 +6,8 @@
 study:
   distributions: [regular, pseudorandom, random]   # initial fluid layouts
   resolutions: [20, 40, 60, 80]                    # fluid particles per side (n x n in all)
-  schemes: [paper, tvf]    # SPH schemes: paper (the paper's solver), tvf (a modern one)
+  schemes: [paper, tvf, delta]  # SPH schemes: paper (the paper's solver), tvf (transport-
+                           # velocity SPH, regularises the particles), delta (delta-SPH, does not)
   seeds: [1]               # one run per seed for pseudorandom/random (ids get _s{seed} if > 1)
   jitter: 0.3              # pseudo-random shift per coordinate, fraction of the spacing L/n
   boundary: reflect        # pseudo-random shifts mirrored to keep L/(2n) off the walls ("none":
@@ -15,7 +16,7 @@ study:
                            # run.h5 with status "diverged"; tables count its rate, claim 4 counts
                            # it as lower quality, error statistics and figures leave it out)
 
-physics:                   # SI units; shared by both schemes
+physics:                   # SI units; shared by every scheme
   length: 1.0e-3           # cavity side L [m]
   lid_speed: 1.0e-3        # lid velocity U [m/s]
   rho0: 1000.0             # density [kg/m^3]
@@ -47,6 +48,16 @@ numerics:
     h_factor: 1.0          # smoothing length h in units of the spacing L/n
     viscous_eps: 0.01      # the 0.01 h^2 regularising r^2 in the viscous term [h^2]
     kernel: quintic_spline # support 3h
+  delta:                   # δ-SPH as most SPH users run it (docs/schemes/delta.md): continuity
+                           # density from rho0, density diffusion, no shifting or XSPH
+    sound_speed: auto      # c0 [m/s]; auto = 10 U max(1, sqrt(n/Re)): 45U..89U for 20^2..80^2
+    dt: auto               # [s]; auto = min(0.25 h/(c0 + U), 0.125 h^2/nu), h = 1.5 L/n
+    t_end: 0.15            # end time [s], the paper's 7500 x 2e-5 s
+    steps: null            # or a number of steps replacing ceil(t_end / dt)
+    h_factor: 1.5          # smoothing length h in units of the spacing L/n (support 2h = 3 L/n)
+    delta: 0.1             # density-diffusion coefficient (Molteni & Colagrossi)
+    viscous_eps: 0.01      # the 0.01 h^2 regularising r^2 in the viscous term [h^2]
+    kernel: wendland_c2    # support 2h
 
 resources:
   threads_per_run: 1       # Numba threads per SPH run, relaxation and packing (-j2: two at once)
@@ -69,7 +80,7 @@ packing:                   # packed starts, as modern SPH prepares a layout (cav
 sensitivity:               # `snakemake -j2 sensitivity` (not part of all): results/sensitivity/;
                            # once its table exists, `all` adds it to the report (make sensitivity)
   variants: [dt_half, dt_half_xsph_half, c0_half, c0_double]   # paper: dt/2 (XSPH as is), dt/2
-                           # with eps_X/2; tvf: c0 x0.5 and x2 around auto
+                           # with eps_X/2; tvf and delta: c0 x0.5 and x2 around auto
   distributions: [regular, random]
   resolutions: [60, 80]
 

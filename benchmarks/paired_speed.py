@@ -3,7 +3,7 @@ tuned ceiling kernel, the two sides timed back to back in every window so that t
 shared machine cancels.
 
     python benchmarks/paired_speed.py [--windows 12] [--repeats 2] [--sizes 80 160]
-        [--schemes paper tvf] [--distributions regular random] [--no-ceiling] [--no-threads]
+        [--schemes paper tvf delta] [--distributions regular random] [--no-ceiling] [--no-threads]
 
 Why: on a shared VM the speed drifts by 15 % and more within minutes, and throughput.py times
 every one-thread case before any two-thread one, minutes apart, so its speed-ups of the same
@@ -54,7 +54,7 @@ from sphcore.cavity.layouts import fluid_layout  # noqa: E402
 from sphcore.params import CaseSpec  # noqa: E402
 from sphcore.post.statistics import Interval, ratio_interval  # noqa: E402
 from sphcore.records import HISTORY_FIELDS  # noqa: E402
-from sphcore.schemes import get_scheme  # noqa: E402
+from sphcore.schemes import REGISTRY, get_scheme  # noqa: E402
 from sphcore.solver.loop import simulate, spatial_order  # noqa: E402
 from sphcore.sources import source_hash  # noqa: E402
 
@@ -227,7 +227,7 @@ def main() -> None:
     ap.add_argument("--windows", type=int, default=12)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--sizes", type=int, nargs="+", default=[80, 160])
-    ap.add_argument("--schemes", nargs="+", default=["paper", "tvf"])
+    ap.add_argument("--schemes", nargs="+", default=list(REGISTRY))
     ap.add_argument("--distributions", nargs="+", default=["regular", "random"])
     ap.add_argument("--no-ceiling", action="store_true", help="skip the ceiling fractions")
     ap.add_argument("--no-threads", action="store_true", help="skip the thread speed-ups")

@@ -6,7 +6,7 @@ machine's tuned single-pass WCSPH kernel (benchmarks/ceiling.py), beside the fra
 speed targets ask (6 M/s for `paper`, 4 and 3.5 M/s for `tvf` regular and random, set on a
 core where that kernel runs at about 9 M/s).
 
-    python benchmarks/throughput.py [--schemes paper tvf] [--steps 300] [--repeats 3]
+    python benchmarks/throughput.py [--schemes paper tvf delta] [--steps 300] [--repeats 3]
         [--sizes 20 40 60 80 160] [--no-ceiling]
 
 Each measurement is the best of ``repeats`` runs of ``steps`` steps (the best is the least
@@ -30,9 +30,8 @@ from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import fluid_layout
 from sphcore.params import CaseSpec
 from sphcore.records import HISTORY_FIELDS
-from sphcore.schemes import get_scheme
+from sphcore.schemes import REGISTRY, get_scheme
 from sphcore.schemes.paper.params import PaperParams
-from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.loop import simulate as run_scheme
 from sphcore.sources import source_hash
 
@@ -50,11 +49,11 @@ def simulate(state, params, **kwargs):
 
 def case_params(scheme: str, n: int, steps: int):
     """A benchmark case's run parameters: for `paper` the paper's dt, or a stable one where it
-    exceeds the viscous limit (160^2 and finer); for `tvf` its automatic c0 and dt."""
+    exceeds the viscous limit (160^2 and finer); for the others their automatic c0 and dt."""
     if scheme == "paper":
         h = 1e-3 / n
         return PaperParams(steps=steps, dt=min(2e-5, 0.1 * h * h / 1e-6))
-    return TVFParams(steps=steps)
+    return REGISTRY[scheme].params(steps=steps)
 
 
 def measure(scheme: str, n: int, distribution: str, threads: int, steps: int,
@@ -126,7 +125,7 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 40, 60, 80, 160])
     ap.add_argument("--distributions", nargs="+", default=["regular", "random"])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--schemes", nargs="+", default=["paper", "tvf"])
+    ap.add_argument("--schemes", nargs="+", default=list(REGISTRY))
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("throughput.json"))
     ap.add_argument("--no-ceiling", action="store_true",
                     help="skip timing the tuned ceiling kernel (and the fractions of it)")

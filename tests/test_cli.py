@@ -56,6 +56,25 @@ def test_tvf_run_from_the_command_line(tmp_path, capsys) -> None:
     assert "walls 224" in text
 
 
+def test_delta_run_from_the_command_line(tmp_path, capsys) -> None:
+    # the options of tvf that mean the same for delta: --t-end, --sound-speed auto|C, --dt
+    out = tmp_path / "delta.h5"
+    assert main(["run", "--scheme", "delta", "--distribution", "random", "--n", "10",
+                 "--t-end", "0.003", "--sound-speed", "auto", "--delta", "0.1", "--quiet", "-o",
+                 str(out)]) == 0
+    assert main(["info", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert '"scheme": "delta"' in text and '"kernel": "wendland_c2"' in text
+    assert "walls 224" in text  # the 16n + 64 dummy particles of tvf's four lattice layers
+    res = _cli("run", "--scheme", "delta", "--background-pressure", "1", "-o",
+               str(tmp_path / "x.h5"))
+    assert res.returncode != 0 and "--background-pressure belongs to --scheme tvf" in res.stderr
+    res = _cli("run", "--scheme", "paper", "--delta", "0.1", "-o", str(tmp_path / "x.h5"))
+    assert res.returncode != 0 and "--delta belongs to --scheme delta" in res.stderr
+    help_text = _cli("run", "--help").stdout
+    assert "delta" in help_text and "density-diffusion" in help_text
+
+
 def test_an_option_of_the_other_scheme_is_an_error(tmp_path) -> None:
     res = _cli("run", "--scheme", "tvf", "--xsph-eps", "0.2", "-o", str(tmp_path / "x.h5"))
     assert res.returncode != 0

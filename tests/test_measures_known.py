@@ -366,16 +366,17 @@ def common_grids():
 
 class TestTheThreeMasks:
     """docs/postprocessing.md, "The three masks": the common mask is the intersection of the
-    Shepard-sum masks of every complete case of the study at every instant."""
+    Shepard-sum masks of every complete case of one scheme at every instant."""
 
     section = "The three masks"
     rules = (common_mask, study_tables.add_common_mask_measures)
 
     def test_common_mask_measures(self, monkeypatch):
-        """Invalid somewhere in a complete case: [0, 0] (a, 1), [2, 2] (a, 2), [1, 3] (b, 1),
-        [3, 1] (tvf c): 21 of 25 points left (the diverged d does not count). Over them e_abs
-        is 3 at the two lid corners, 2 at [0, 4], 0.5 at the 18 others: RMS sqrt(26.5 / 21);
-        without the lid corners (radius 0.2): sqrt((4 + 18 * 0.25) / 19)."""
+        """Invalid somewhere in a complete paper case: [0, 0] (a, 1), [2, 2] (a, 2), [1, 3]
+        (b, 1): 22 of 25 points left for paper (the diverged d does not count, nor tvf's c,
+        whose own mask lacks [3, 1] only). Over paper's e_abs is 3 at the two lid corners, 2
+        at [0, 4], 9 at [3, 1] (valid in every paper case) and 0.5 at the 18 others: RMS
+        sqrt(107.5 / 22); without the lid corners (radius 0.2): sqrt((4 + 81 + 4.5) / 20)."""
         grids = common_grids()
         monkeypatch.setattr(study_tables, "read_series", lambda path: grids[path])
         series = pd.DataFrame(
@@ -386,14 +387,18 @@ class TestTheThreeMasks:
                                   ("paper", "d", (1,), "diverged")) for k in ks])
         out, share = study_tables.add_common_mask_measures(series, list(grids),
                                                            PostConfig(corner_radius=0.2))
-        assert share == pytest.approx(21 / 25)
-        done = out[out["case_id"] != "d"]
-        assert len(done) == 5
-        np.testing.assert_allclose(done[PRIMARY_ERROR], math.sqrt(26.5 / 21))
+        assert share == {"paper": pytest.approx(22 / 25), "tvf": pytest.approx(24 / 25)}
+        done = out[out["case_id"].isin(["a", "b"])]
+        assert len(done) == 4
+        np.testing.assert_allclose(done[PRIMARY_ERROR], math.sqrt(107.5 / 22))
         np.testing.assert_allclose(done["common_rms_error_no_lid_corners_over_U"],
-                                   math.sqrt((4 + 18 * 0.25) / 19))
-        m = [g["valid"] for key in "abc" for g in grids[key][1]]
-        assert int(common_mask(m).sum()) == 21
+                                   math.sqrt((4 + 81 + 4.5) / 20))
+        # tvf's c on its own mask (all but [3, 1]): lid corners 3, [0, 4] and [0, 0] 2,
+        # [2, 2] and [1, 3] 9, 18 points 0.5
+        c = out[out["case_id"] == "c"]
+        np.testing.assert_allclose(c[PRIMARY_ERROR], math.sqrt((18 + 8 + 162 + 4.5) / 24))
+        m = [g["valid"] for key in "ab" for g in grids[key][1]]
+        assert int(common_mask(m).sum()) == 22
 
 
 # --------------------------------------------------------------------------------------------

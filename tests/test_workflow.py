@@ -17,15 +17,16 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 
 TINY = {
-    "study": {"schemes": ["paper", "tvf"], "distributions": ["regular", "random"],
+    "study": {"schemes": ["paper", "tvf", "delta"], "distributions": ["regular", "random"],
               "resolutions": [8, 10], "seeds": [1]},
     "packing": {"cases": [], "max_iterations": 200},
-    "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60}},
+    "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60},
+                 "delta": {"steps": 60}},
     "relaxation": {"cases": ["random_10"], "min_steps": 10, "max_steps": 100},
     "reference": {"n_cells": 8, "grid_n": 21, "line_n": 101},
     "postprocessing": {"grid_n": 10, "dpi": 60},
 }
-SCHEMES = ("paper", "tvf")
+SCHEMES = ("paper", "tvf", "delta")
 
 
 def deep_update(base: dict, changes: dict) -> dict:
@@ -78,14 +79,16 @@ def planned_jobs(workdir: Path, *targets: str, env: dict | None = None) -> dict[
 def test_default_study_plan(tmp_path: Path) -> None:
     wd = make_workdir(tmp_path)
     jobs = planned_jobs(wd, "all")
-    # per scheme: 3 layouts x 4 resolutions + random_60_relaxed + random_60_packed
-    assert jobs == {"initial": 2 * 12, "relax": 2, "pack": 2, "simulate": 2 * 14,
-                    "reference": 1, "fields": 28, "tables": 1, "figures": 2,
-                    "headline_figure": 1, "layout_quality": 1, "animate": 28,
-                    "animation_strip": 2, "report": 1, "all": 1}
-    # the sensitivity study is its own target: 2 paper + 2 tvf variants x 2 layouts x 2 n
+    # per scheme (paper, tvf, delta): 3 layouts x 4 resolutions + random_60_relaxed +
+    # random_60_packed, so 42 runs
+    assert jobs == {"initial": 3 * 12, "relax": 3, "pack": 3, "simulate": 3 * 14,
+                    "reference": 1, "fields": 42, "tables": 1, "figures": 3,
+                    "headline_figure": 1, "layout_quality": 1, "animate": 42,
+                    "animation_strip": 3, "report": 1, "all": 1}
+    # the sensitivity study is its own target: 2 paper, 2 tvf and 2 delta variants x 2 layouts
+    # x 2 n
     sens = planned_jobs(wd, "sensitivity")
-    assert sens["simulate_variant"] == 16 and sens["fields_variant"] == 16
+    assert sens["simulate_variant"] == 24 and sens["fields_variant"] == 24
     assert "report" not in sens and "animate" not in sens
 
 
@@ -104,7 +107,7 @@ def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
             wildcards = re.search(r"^    wildcards: (.*)$", block, flags=re.M)
             got[(rule, wildcards.group(1) if wildcards else "")] = float(priority.group(1))
     runs = {wc: p for (rule, wc), p in got.items() if rule == "simulate"}
-    assert len(runs) == 28
+    assert len(runs) == 42
     for wc, p in runs.items():
         assert p == int(re.search(r"case=\w+?_(\d+)", wc).group(1))
     assert got[("relax", "scheme=tvf, relaxed_case=random_60_relaxed")] == 60.5
@@ -131,7 +134,7 @@ def test_existing_sensitivity_results_become_inputs_of_the_report(tmp_path: Path
     (wd / "results" / "sensitivity").mkdir(parents=True)
     (wd / "results" / "sensitivity" / "sensitivity.csv").write_text("scheme\n")
     jobs = planned_jobs(wd, "all")
-    assert jobs["sensitivity_table"] == 1 and jobs["simulate_variant"] == 16
+    assert jobs["sensitivity_table"] == 1 and jobs["simulate_variant"] == 24
     assert jobs["report"] == 1
 
 
@@ -212,7 +215,7 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
         assert (wd / "results/reference" / name).stat().st_size > 0
     # the tables carry both schemes, and the claims are decided per scheme
     metrics = pd.read_csv(wd / "results/tables/metrics.csv")
-    assert sorted(set(metrics["scheme"])) == ["paper", "tvf"] and len(metrics) == 10
+    assert sorted(set(metrics["scheme"])) == sorted(SCHEMES) and len(metrics) == 15
     assert set(metrics["case_id"]) == set(cases)
     claims = pd.read_csv(wd / "results/tables/claims.csv")
     assert list(claims.columns[:2]) == ["scheme", "claim_id"]
@@ -243,7 +246,8 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
     assert planned_jobs(wd, "all", "--configfile", "copy.yaml") == {}
     # a figure setting reruns the figures and the report only
     deep_update_config(wd, {"study": {"jitter": 0.3}, "postprocessing": {"dpi": 61}})
-    assert planned_jobs(wd, "all") == {"figures": 2, "headline_figure": 1, "layout_quality": 1,
+    assert planned_jobs(wd, "all") == {"figures": len(SCHEMES), "headline_figure": 1,
+                                       "layout_quality": 1,
                                        "report": 1, "all": 1}
     # a reference setting reruns the reference and the postprocessing only
     deep_update_config(wd, {"postprocessing": {"dpi": 60}, "reference": {"n_cells": 10}})

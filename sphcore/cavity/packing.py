@@ -25,29 +25,44 @@ from sphcore.files.runs import prepare_output, read_run, write_run
 from sphcore.records import STATUS_COMPLETE
 from sphcore.runtime.compile_lock import first_compile
 from sphcore.schemes import get_scheme
-from sphcore.solver.kernels import cubic_pair, cubic_sigma, quintic_pair, quintic_sigma
+from sphcore.solver.kernels import (
+    cubic_pair,
+    cubic_sigma,
+    quintic_pair,
+    quintic_sigma,
+    wendland_pair,
+    wendland_sigma,
+)
 from sphcore.solver.loop import RunResult
 from sphcore.solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
 from sphcore.solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 
 log = logging.getLogger("sphcore")
 
-KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0)}  # id, support in h
+# kernel name -> (id in the compiled loops, support in h)
+KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0), "wendland_c2": (2, 2.0)}
 SKIN = 0.3  # Verlet skin for packing, in units of h
+
+
+@njit(cache=True, inline="always")
+def _support(kernel: int) -> float:
+    """The support radius of kernel id ``kernel`` (see KERNELS), in units of h."""
+    return 2.0 if kernel == 0 else (3.0 if kernel == 1 else 2.0)
 
 
 @njit(cache=True, parallel=True)
 def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
     """sum_j V_j grad_i W_ij [1/m] for the fluid particles over the candidate rows (fluid and
     walls; back to back from start, none longer than width); ``kernel`` 0 = cubic spline
-    (support 2h), 1 = quintic spline (3h). Blocked rows (solver.row_blocks): the gather, the
-    vectorised kernel, then the sums in ascending j; the pair loop with the kernel inside it
-    gave the same bits, 1.13x (cubic) and 1.66x (quintic) slower per descent iteration at 60^2.
+    (support 2h), 1 = quintic spline (3h), 2 = Wendland C2 (2h). Blocked rows
+    (solver.row_blocks): the gather, the vectorised kernel, then the sums in ascending j; the
+    pair loop with the kernel inside it gave the same bits, slower (docs/performance.md).
     The scratch arrays are allocated one per statement, as in the schemes' passes (row_blocks
     says why)."""
     inv_h = 1.0 / h
-    radius = (2.0 if kernel == 0 else 3.0) * h
-    sigma = cubic_sigma(h) if kernel == 0 else quintic_sigma(h)
+    radius = _support(kernel) * h
+    sigma = cubic_sigma(h) if kernel == 0 else (quintic_sigma(h) if kernel == 1 else
+                                                wendland_sigma(h))
     for b in prange(n_blocks(n_fluid)):
         dxs = row_scratch(width)
         dys = row_scratch(width)
@@ -60,8 +75,11 @@ def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
             if kernel == 0:
                 kernel_row(x, cand, o, i, m, cubic_pair, radius, inv_h, sigma, dxs, dys, rs, ws,
                            fs)
-            else:
+            elif kernel == 1:
                 kernel_row(x, cand, o, i, m, quintic_pair, radius, inv_h, sigma, dxs, dys, rs,
+                           ws, fs)
+            else:
+                kernel_row(x, cand, o, i, m, wendland_pair, radius, inv_h, sigma, dxs, dys, rs,
                            ws, fs)
             sx = 0.0
             sy = 0.0
@@ -75,7 +93,7 @@ def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
 @njit(cache=True)
 def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, rows, grad):
     """The descent loop in place; returns (iterations, last largest move [m], rows)."""
-    support = (2.0 if kernel == 0 else 3.0) * h
+    support = _support(kernel) * h
     dt2 = 0.0
     move = math.inf
     it = 0
@@ -150,7 +168,7 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
     Numba threads for the residual."""
     from scipy.spatial import cKDTree
 
-    from sphcore.solver.kernel_arrays import cubic_w, quintic_w
+    from sphcore.solver.kernel_arrays import cubic_w, quintic_w, wendland_w
 
     use_threads(threads)
     kid, support = KERNELS[kernel]
@@ -163,7 +181,7 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
     residual = np.hypot(grad[:, 0], grad[:, 1]) * h
     tree = cKDTree(x)
     pairs = tree.query_ball_point(fluid_x, support * h)
-    w_of = cubic_w if kid == 0 else quintic_w
+    w_of = (cubic_w, quintic_w, wendland_w)[kid]
     # all pairs at once (a loop over particles took half the layout-quality step)
     counts = np.fromiter((len(js) for js in pairs), dtype=np.intp, count=n_fluid)
     owner = np.repeat(np.arange(n_fluid), counts)

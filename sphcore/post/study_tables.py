@@ -37,32 +37,39 @@ def read_series_tables(paths: Iterable[str | Path]) -> pd.DataFrame:
 
 
 def add_common_mask_measures(series: pd.DataFrame, fields_paths: Sequence[str | Path],
-                             cfg: PostConfig) -> tuple[pd.DataFrame, float]:
+                             cfg: PostConfig) -> tuple[pd.DataFrame, dict[str, float]]:
     """Add the RMS of e_abs over the common mask (the grid points valid in every complete
-    case at every instant, so that every case is judged on the same area) and over the same
-    mask without the lid corners, per (case, instant). Returns the table and the common
-    mask's share of the grid (docs/postprocessing.md, "The three masks" and "Every stored
-    instant")."""
+    case of the same scheme at every instant, so that every case of a scheme is judged on
+    the same area, whatever other schemes the study runs) and over the same mask without the
+    lid corners, per (case, instant). Returns the table and each scheme's common-mask share
+    of the grid (docs/postprocessing.md, "The three masks" and "Every stored instant")."""
     grids = dict(read_series(path) for path in fields_paths)
     done = set(map(tuple, series.loc[series["status"] == "complete",
                                      ["scheme", "case_id"]].to_numpy()))
-    valid = [g["valid"] for key, states in grids.items() if key in done for g in states]
-    if not valid:
-        return series.assign(**{COMMON: math.nan, COMMON_NO_CORNERS: math.nan}), math.nan
-    mask = common_mask(valid)
-    n = mask.shape[0]
-    grid = (np.arange(n) + 0.5) / n
-    no_corners = mask & lid_corner_mask(grid, cfg.corner_radius)
-    rows = []
-    for (scheme, case), states in grids.items():
-        for g in states:
-            rows.append({"scheme": scheme, "case_id": case, "instant": int(g["instant"]),
-                         COMMON: masked_rms(g["e_abs"], mask),
-                         COMMON_NO_CORNERS: masked_rms(g["e_abs"], no_corners)})
-    extra = pd.DataFrame(rows)
+    rows, shares = [], {}
+    for scheme in dict.fromkeys(s for s, _ in grids):
+        valid = [g["valid"] for key, states in grids.items()
+                 if key[0] == scheme and key in done for g in states]
+        if not valid:
+            shares[scheme] = math.nan
+            continue
+        mask = common_mask(valid)
+        n = mask.shape[0]
+        grid = (np.arange(n) + 0.5) / n
+        no_corners = mask & lid_corner_mask(grid, cfg.corner_radius)
+        shares[scheme] = float(mask.mean())
+        for (s, case), states in grids.items():
+            if s != scheme:
+                continue
+            for g in states:
+                rows.append({"scheme": s, "case_id": case, "instant": int(g["instant"]),
+                             COMMON: masked_rms(g["e_abs"], mask),
+                             COMMON_NO_CORNERS: masked_rms(g["e_abs"], no_corners)})
     out = series.drop(columns=[c for c in (COMMON, COMMON_NO_CORNERS) if c in series])
-    return out.merge(extra, on=["scheme", "case_id", "instant"], how="left"), \
-        float(mask.mean())
+    if not rows:
+        return out.assign(**{COMMON: math.nan, COMMON_NO_CORNERS: math.nan}), shares
+    extra = pd.DataFrame(rows)
+    return out.merge(extra, on=["scheme", "case_id", "instant"], how="left"), shares
 
 
 def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
@@ -111,8 +118,9 @@ def build_tables(metrics_paths: Sequence[str | Path], series_paths: Sequence[str
     claim_parts, claims_over_time (results/tables/<name>.csv)."""
     metrics = read_metrics(metrics_paths)
     series = read_series_tables(series_paths)
-    series, share = add_common_mask_measures(series, fields_paths, cfg)
-    metrics = final_metrics(metrics, series, cfg).assign(common_mask_share=share)
+    series, shares = add_common_mask_measures(series, fields_paths, cfg)
+    metrics = final_metrics(metrics, series, cfg)
+    metrics = metrics.assign(common_mask_share=metrics["scheme"].map(shares))
     claims, parts, over_time = evaluate_per_scheme(series, cfg)
     return {"metrics": metrics, "metrics_over_time": series,
             "metrics_summary": seed_summary(metrics), "claims": claims,

@@ -15,18 +15,20 @@ import importlib
 from types import ModuleType
 from typing import Any
 
-from sphcore.schemes import paper, tvf
+from sphcore.schemes import delta, paper, tvf
 from sphcore.schemes.record import SchemeRecord, Variant
 
-_SCHEMES = (paper.SCHEME, tvf.SCHEME)
+_SCHEMES = (paper.SCHEME, tvf.SCHEME, delta.SCHEME)
 
 # name -> record, in the registered order (tables list the schemes in this order)
 REGISTRY: dict[str, SchemeRecord] = {s.name: s for s in _SCHEMES}
 SCHEME_NAMES = tuple(REGISTRY)
 PARAMS_BY_SCHEME: dict[str, type] = {s.name: s.params for s in _SCHEMES}
-# sensitivity variant name -> (scheme name, variant)
-VARIANTS: dict[str, tuple[str, Variant]] = {
-    v: (s.name, var) for s in _SCHEMES for v, var in s.variants.items()}
+# sensitivity variant name -> {scheme name: variant} (one name may serve several schemes)
+VARIANTS: dict[str, dict[str, Variant]] = {}
+for _s in _SCHEMES:
+    for _name, _variant in _s.variants.items():
+        VARIANTS.setdefault(_name, {})[_s.name] = _variant
 
 __all__ = ["PARAMS_BY_SCHEME", "REGISTRY", "SCHEME_NAMES", "VARIANTS", "SchemeRecord",
            "Variant", "get_record", "get_scheme", "params_from_dict", "timestep_warnings"]

@@ -28,3 +28,15 @@ def quintic_w(r: np.ndarray, h: float) -> np.ndarray:
     sigma = 7.0 / (478.0 * np.pi * h * h)
     t3, t2, t1 = (np.maximum(a - q, 0.0) for a in (3.0, 2.0, 1.0))
     return sigma * (t3**5 - 6.0 * t2**5 + 15.0 * t1**5)
+
+
+WENDLAND_SUPPORT = 2.0  # in units of h
+
+
+def wendland_w(r: np.ndarray, h: float) -> np.ndarray:
+    """Wendland C2 W(r, h) [1/m^2] (support 2h): alpha (1 - q/2)^4 (2q + 1) for q < 2, 0
+    beyond; alpha = 7 / (4 pi h^2)."""
+    q = np.asarray(r, dtype=float) / h
+    alpha = 7.0 / (4.0 * np.pi * h * h)
+    t = np.maximum(1.0 - 0.5 * q, 0.0)
+    return alpha * t**4 * (2.0 * q + 1.0)

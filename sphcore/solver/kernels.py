@@ -1,5 +1,6 @@
-"""Smoothing kernels (Numba): the cubic spline of Liu & Liu (support 2h, the `paper` scheme)
-and the quintic spline (support 3h, the `tvf` scheme), value and gradient, 2-D normalisation.
+"""Smoothing kernels (Numba): the cubic spline of Liu & Liu (support 2h, the `paper` scheme),
+the quintic spline (support 3h, the `tvf` scheme) and the Wendland C2 (support 2h, the `delta`
+scheme), value and gradient, 2-D normalisation.
 
 W(q) = sigma (2/3 - q^2 + q^3/2) for q <= 1, sigma (2 - q)^3 / 6 for 1 < q <= 2, 0 beyond,
 with q = r/h and sigma = 15 / (7 pi h^2) [1/m^2]. The gradient with respect to x_i is returned
@@ -133,3 +134,44 @@ def quintic_pair(r: float, radius: float, inv_h: float, sigma: float) -> tuple[f
     dw = -5.0 * sigma * inv_h * (t3s * t3s - 6.0 * t2s * t2s + 15.0 * t1s * t1s)
     keep = (0.0 < r) & (r < radius)
     return (w if keep else 0.0), (dw / max(r, 1e-300) if keep else 0.0)
+
+
+# --- Wendland C2 (docs/schemes/delta.md "Kernel"): support 2h, alpha = 7 / (4 pi h^2) ---------
+
+WENDLAND_SUPPORT = 2.0  # kernel support radius in units of h
+
+
+@njit(cache=True, inline="always")
+def wendland_sigma(h: float) -> float:
+    """2-D normalisation alpha = 7/(4 pi h^2) [1/m^2]."""
+    return 7.0 / (4.0 * math.pi * h * h)
+
+
+@njit(cache=True, inline="always")
+def wendland_w(r: float, h: float) -> float:
+    """W = alpha (1 - q/2)^4 (2q + 1) for q = r/h < 2, else 0 [1/m^2]."""
+    q = r / h
+    t = max(1.0 - 0.5 * q, 0.0)
+    return wendland_sigma(h) * t * t * t * t * (2.0 * q + 1.0)
+
+
+@njit(cache=True, inline="always")
+def wendland_dwdr(r: float, h: float) -> float:
+    """dW/dr = -5 alpha q (1 - q/2)^3 / h (<= 0) [1/m^3]."""
+    q = r / h
+    t = max(1.0 - 0.5 * q, 0.0)
+    return -5.0 * wendland_sigma(h) * q * t * t * t / h
+
+
+@njit(cache=True, inline="always")
+def wendland_pair(r: float, radius: float, inv_h: float, sigma: float) -> tuple[float, float]:
+    """(W, F) with grad_i W = F x_ij, exactly (0, 0) unless 0 < r < radius (radius = 2h; a
+    pair at r = 0 contributes nothing). F = W'(r)/r = -5 alpha (1 - q/2)^3 / h^2: the q/r of
+    W' is 1/h, so no division by r."""
+    q = r * inv_h
+    t = max(1.0 - 0.5 * q, 0.0)
+    t2 = t * t
+    w = sigma * t2 * t2 * (2.0 * q + 1.0)
+    f = -5.0 * sigma * t2 * t * inv_h * inv_h
+    keep = (0.0 < r) & (r < radius)
+    return (w if keep else 0.0), (f if keep else 0.0)

@@ -10,21 +10,22 @@ import pandas as pd
 
 from sphcore.schemes import VARIANTS as _REGISTERED
 
-# variant name -> (scheme, what it changes), as each scheme registers them
-VARIANTS = {name: (scheme, v.description) for name, (scheme, v) in _REGISTERED.items()}
+# variant name -> {scheme: what it changes}, as each scheme registers them
+VARIANTS = {name: {scheme: v.description for scheme, v in by.items()}
+            for name, by in _REGISTERED.items()}
 # the same in a few characters, for sentences
-SHORT = {name: v.short for name, (_, v) in _REGISTERED.items()}
+SHORT = {name: next(iter(by.values())).short for name, by in _REGISTERED.items()}
 
 
 def variant_params(base: Any, variant: str, n: int) -> Any:
     """The parameters of a variant at resolution n (the main study's ``base`` changed)."""
     if variant not in _REGISTERED:
         raise ValueError(f"unknown sensitivity variant {variant!r}; known: {list(VARIANTS)}")
-    scheme, v = _REGISTERED[variant]
-    if base.scheme != scheme:
-        raise ValueError(f"variant {variant!r} belongs to the {scheme} scheme, not "
-                         f"{base.scheme}")
-    return v.apply(base, n)
+    by = _REGISTERED[variant]
+    if base.scheme not in by:
+        raise ValueError(f"variant {variant!r} belongs to the {' and '.join(by)} scheme(s), "
+                         f"not {base.scheme}")
+    return by[base.scheme].apply(base, n)
 
 
 def sensitivity_table(main: pd.DataFrame, variants: pd.DataFrame) -> pd.DataFrame:
@@ -36,11 +37,11 @@ def sensitivity_table(main: pd.DataFrame, variants: pd.DataFrame) -> pd.DataFram
     table = table[(table["start"] == "layout") & table["n"].isin([60, 80])]
     for (scheme, variant, dist), g in table.groupby(["scheme", "variant", "distribution"],
                                                     sort=False):
-        if variant != "baseline" and VARIANTS.get(variant, (scheme,))[0] != scheme:
+        if variant != "baseline" and scheme not in VARIANTS.get(variant, {scheme: ""}):
             continue
         row: dict[str, Any] = {"scheme": scheme, "variant": variant, "distribution": dist,
                                "change": "as the main study" if variant == "baseline"
-                               else VARIANTS[variant][1]}
+                               else VARIANTS[variant][scheme]}
         for metric in ("rms_abs_error_over_U", "profile_noise_over_U"):
             v = {int(n): float(s[metric].mean()) for n, s in g.groupby("n")}
             row[f"{metric}_60"] = v.get(60, math.nan)

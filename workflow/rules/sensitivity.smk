@@ -3,8 +3,8 @@
 # Runs start from the main study's initial layouts and write below results/sensitivity/.
 
 SENS = config["sensitivity"]
-SENS_KEYS = [f"{v}/{scheme}/{d}_{n}" for v, (scheme, _) in SENSITIVITY_VARIANTS.items()
-             if v in SENS["variants"] and scheme in SCHEMES
+SENS_KEYS = [f"{v}/{scheme}/{d}_{n}" for v, by_scheme in SENSITIVITY_VARIANTS.items()
+             if v in SENS["variants"] for scheme in by_scheme if scheme in SCHEMES
              for d in SENS["distributions"] for n in SENS["resolutions"]]
 
 

@@ -54,12 +54,12 @@ properties:
         type: string
         default: "."
       schemes:
-        description: "SPH schemes the study runs: paper (the paper's solver) and tvf (transport-velocity SPH)"
+        description: "SPH schemes the study runs: paper (the paper's solver), tvf (transport-velocity SPH) and delta (delta-SPH without shifting)"
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: string, enum: [paper, tvf]}
-        default: [paper, tvf]
+        items: {type: string, enum: [paper, tvf, delta]}
+        default: [paper, tvf, delta]
       on_divergence:
         description: >
           a diverged run stops the workflow (fail; its last state kept as run.diverged.h5) or is
@@ -115,6 +115,20 @@ properties:
           h_factor: {description: smoothing length in units of the spacing L/n, $ref: "#/definitions/positive_number", default: 1.0}
           viscous_eps: {description: "regularisation 0.01 h^2 of r^2 in the viscous term, in h^2", $ref: "#/definitions/positive_number", default: 0.01}
           kernel: {description: smoothing kernel, type: string, enum: [quintic_spline], default: quintic_spline}
+      delta:
+        description: "delta-SPH: continuity density with density diffusion, Wendland C2, symplectic stepping, generalised walls (docs/schemes/delta.md)"
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          sound_speed: {description: "c0 [m/s]; auto = 10 U max(1, sqrt(n/Re))", anyOf: [{$ref: "#/definitions/positive_number"}, {const: auto}], default: auto}
+          dt: {description: "time step [s]; auto = min(0.25 h/(c0 + U), 0.125 h^2/nu) with h = h_factor L/n", anyOf: [{$ref: "#/definitions/positive_number"}, {const: auto}], default: auto}
+          t_end: {description: "end time [s] (the paper's 7500 x 2e-5 s)", $ref: "#/definitions/positive_number", default: 0.15}
+          steps: {description: "time steps replacing ceil(t_end/dt) (null: from t_end)", anyOf: [{type: integer, minimum: 1}, {type: "null"}], default: null}
+          h_factor: {description: smoothing length in units of the spacing L/n, $ref: "#/definitions/positive_number", default: 1.5}
+          delta: {description: "density-diffusion coefficient delta of the Molteni-Colagrossi term", type: number, minimum: 0, default: 0.1}
+          viscous_eps: {description: "regularisation 0.01 h^2 of r^2 in the viscous term, in h^2", $ref: "#/definitions/positive_number", default: 0.01}
+          kernel: {description: smoothing kernel, type: string, enum: [wendland_c2], default: wendland_c2}
   resources:
     type: object
     additionalProperties: false
@@ -156,7 +170,7 @@ properties:
     default: {}
     properties:
       variants:
-        description: "variants run by `snakemake sensitivity`: paper dt_half, dt_half_xsph_half; tvf c0_half, c0_double"
+        description: "variants run by `snakemake sensitivity`: paper dt_half, dt_half_xsph_half; tvf and delta c0_half, c0_double"
         type: array
         uniqueItems: true
         items: {type: string, enum: [dt_half, dt_half_xsph_half, c0_half, c0_double]}

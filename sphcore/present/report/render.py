@@ -218,7 +218,9 @@ def gather(
                                          annotated_yaml(config, schema) if config else None,
                                          relaxation["attrs"]),
         "n_cases": len(metrics_df),
-        "common_mask_share": fmt(float(metrics_df["common_mask_share"].iloc[0]), 2)
+        "common_mask_share": ", ".join(
+            f"{s} {fmt(float(v), 2)}" for s, v in
+            metrics_df.groupby("scheme", sort=False)["common_mask_share"].first().items())
         if "common_mask_share" in metrics_df and len(metrics_df) else "–",
         "notes": notes,
     }

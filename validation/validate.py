@@ -1,6 +1,8 @@
-"""Validation of the `tvf` scheme against the literature and our own reference solves.
+"""Validation of a scheme (`tvf`, `delta`, or any registered one) against the literature and
+our own reference solves.
 
-    python validation/validate_tvf.py [--out results/validation/tvf.json]   (or `make validate`)
+    python validation/validate.py --scheme tvf [--out results/validation/tvf.json]
+    make validate        (tvf and delta)
 
 1. Re = 100 (L = U = rho0 = 1, nu = 0.01), 50^2, regular, t = 10, velocities averaged over
    t = 9.6-10: u on x = 0.5 and v on y = 0.5 against Ghia, Ghia & Shin (1982; the 15 interior
@@ -17,6 +19,7 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,8 +28,7 @@ from sphcore.cavity.case import cavity_particles
 from sphcore.cavity.layouts import regular_layout
 from sphcore.post.interpolation import shepard_interpolate
 from sphcore.reference import solve_reference
-from sphcore.schemes.tvf import scheme as tvf
-from sphcore.schemes.tvf.params import TVFParams
+from sphcore.schemes import REGISTRY, get_scheme
 from sphcore.solver.loop import simulate
 
 HERE = Path(__file__).resolve().parent
@@ -39,16 +41,18 @@ def line_points(line: str, coords: np.ndarray) -> np.ndarray:
     return np.column_stack([half, coords] if line == "u_vs_y" else [coords, half])
 
 
-def sph_on_lines(params: TVFParams, n: int, t_average: float, coords: dict[str, np.ndarray]
+def sph_on_lines(params: Any, n: int, t_average: float, coords: dict[str, np.ndarray]
                  ) -> tuple[dict[str, np.ndarray], dict]:
-    """Run `tvf` on the n^2 regular lattice to params.t_end; mean Shepard-interpolated
+    """Run the scheme of ``params`` on the n^2 regular lattice to params.t_end; mean
+    Shepard-interpolated
     velocity / U on each line over the snapshots with t >= t_end - t_average (the final state
     alone when t_average is 0), and the run's facts."""
+    scheme = get_scheme(params.scheme)
     parts = cavity_particles(regular_layout(n, params.length), n, params)
-    dt = tvf.resolved_dt(params, n)
+    dt = scheme.resolved_dt(params, n)
     every = max(1, round(max(t_average, dt) / 10 / dt))
     t0 = time.perf_counter()
-    res = simulate(parts, tvf, params, snapshot_every=every, progress=False)
+    res = simulate(parts, scheme, params, snapshot_every=every, progress=False)
     seconds = time.perf_counter() - t0
     t_end = res.steps_done * dt
     states = [(s * dt, snap) for s, snap in res.snapshots if s * dt >= t_end - t_average - 1e-12]
@@ -89,15 +93,19 @@ def reference_on_lines(re: float | None, coords: dict[str, np.ndarray]) -> dict[
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("results/validation/tvf.json"))
+    parser.add_argument("--scheme", choices=list(REGISTRY), default="tvf")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="JSON file (default results/validation/SCHEME.json)")
     args = parser.parse_args()
+    out = args.out or Path(f"results/validation/{args.scheme}.json")
+    params_of = REGISTRY[args.scheme].params
     rows = []
     ghia = pd.read_csv(HERE / "ghia1982_re100.csv")
     ghia = ghia[(ghia["coord"] > 0) & (ghia["coord"] < 1)]  # the wall end points are boundary data
     fine = np.linspace(0.0, 1.0, 101)[1:-1]
 
     # 1. Re = 100, 50^2, t = 10, averaged over 9.6-10
-    p100 = TVFParams(length=1.0, lid_speed=1.0, rho0=1.0, eta=0.01, t_end=10.0)
+    p100 = params_of(length=1.0, lid_speed=1.0, rho0=1.0, eta=0.01, t_end=10.0)
     coords = {line: ghia.loc[ghia["line"] == line, "coord"].to_numpy() for line in LINES}
     coords_fine = {line: fine for line in LINES}
     sph, facts100 = sph_on_lines(p100, 50, 0.4, coords)
@@ -112,7 +120,7 @@ def main() -> None:
                      "against": "Navier-Stokes vs Ghia", **errors(ns[line], want)})
 
     # 2. Re = 1, the study's physics: 80^2 regular at t = 0.15 s, final state
-    p1 = TVFParams()
+    p1 = params_of()
     sph1, facts1 = sph_on_lines(p1, 80, 0.0, coords_fine)
     stokes = reference_on_lines(None, coords_fine)
     for line in LINES:
@@ -122,8 +130,9 @@ def main() -> None:
     table = pd.DataFrame(rows)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
     print(json.dumps({"re100": facts100, "re1": facts1}, indent=1))
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"errors": rows, "re100": facts100, "re1": facts1}, indent=1))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"scheme": args.scheme, "errors": rows, "re100": facts100,
+                               "re1": facts1}, indent=1))
 
 
 if __name__ == "__main__":
