@@ -56,10 +56,32 @@ def test_a_history_that_never_decays_never_settles() -> None:
     constant = np.full(500, PEAK)  # a steady motion: the last value is the peak
     rising = PEAK * np.arange(1, 501) / 500  # still speeding up
     slow = PEAK * np.exp(-np.arange(500) / 1e4)  # decays, but only to 95 % of the peak
-    at_rest = np.zeros(500)  # nothing moves: there is no peak to fall from
-    for ke in (constant, rising, slow, at_rest):
+    for ke in (constant, rising, slow):
         for step in (1, 10, 100, 500):
             assert not settled(step, ke[:step], 1e-3, min_steps=1)
+
+
+def test_a_layout_that_never_moves_is_at_rest_after_min_steps() -> None:
+    # nothing moves (a peak of exactly 0): the layout is an equilibrium of the scheme already
+    at_rest = np.zeros(500)
+    assert not settled(9, at_rest[:9], 1e-3, min_steps=10)
+    assert settled(10, at_rest[:10], 1e-3, min_steps=10)
+    summary = stop_summary(at_rest[:10], 10, True, 1e-3, min_steps=10)
+    assert summary["relax_stop_reason"] == "at_rest" and summary["ke_peak"] == 0.0
+    # a single moving step is not rest
+    assert not settled(10, np.r_[np.zeros(9), 1e-30], 1e-3, min_steps=10)
+
+
+def test_a_delta_relaxation_of_a_random_layout_stops_at_rest(tmp_path) -> None:
+    """Under delta any layout at rho0 and rest is an exact equilibrium (docs/schemes/delta.md,
+    "What to expect"): the relaxation stops after min_steps, every particle where it was."""
+    from sphcore.schemes.delta.params import DeltaParams
+
+    data = relax_case(CaseSpec("random", 10, seed=5), DeltaParams(), tmp_path / "r.h5",
+                      ke_fraction=1e-6, max_steps=400, min_steps=7, progress=False)
+    assert data.attrs["relax_stop_reason"] == "at_rest"
+    assert 7 <= data.attrs["steps_done"] <= 8  # the stop is checked per chunk of 4 steps
+    np.testing.assert_array_equal(data.final["x"], data.initial_x)
 
 
 def test_stop_summary_reasons_and_energies() -> None:

@@ -34,22 +34,27 @@ log = logging.getLogger("sphcore")
 
 def settled(step: int, kinetic_energy: np.ndarray, ke_fraction: float, min_steps: int) -> bool:
     """True once ``step`` >= min_steps and the last kinetic energy [J/m] lies below
-    ke_fraction of the peak so far (and below the peak itself)."""
+    ke_fraction of the peak so far (and below the peak itself), or when nothing has moved at
+    all (a peak of exactly 0: the layout is an equilibrium of the scheme already, as any
+    layout at rest is for a scheme whose density starts at rho0)."""
     if step < min_steps or len(kinetic_energy) == 0:
         return False
     peak = float(np.nanmax(kinetic_energy))
     last = float(kinetic_energy[-1])
-    return peak > 0 and last < ke_fraction * peak and last < peak
+    return peak == 0 or (last < ke_fraction * peak and last < peak)
 
 
 def stop_summary(kinetic_energy: np.ndarray, steps_done: int, complete: bool, ke_fraction: float,
                  min_steps: int) -> dict[str, Any]:
-    """Why a relaxation stopped ("ke_fraction" when the rule was met, "max_steps" when the cap
-    came first, "diverged"), with the peak and final kinetic energy [J/m]."""
+    """Why a relaxation stopped ("ke_fraction" when the rule was met, "at_rest" when nothing
+    moved in min_steps steps, "max_steps" when the cap came first, "diverged"), with the peak
+    and final kinetic energy [J/m]."""
     peak = float(np.nanmax(kinetic_energy)) if len(kinetic_energy) else 0.0
     final = float(kinetic_energy[-1]) if len(kinetic_energy) else 0.0
     if not complete:
         reason = "diverged"
+    elif settled(steps_done, kinetic_energy, ke_fraction, min_steps) and peak == 0:
+        reason = "at_rest"
     elif settled(steps_done, kinetic_energy, ke_fraction, min_steps):
         reason = "ke_fraction"
     else:
