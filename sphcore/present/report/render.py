@@ -58,7 +58,7 @@ SECTION_TITLES = {
     "headline": "3 The answer in figures",
     "doubts": "4 Doubtful runs: the 80² artefacts and run health",
     "metrics": "5 Errors and noise",
-    "schemes": "6 The two schemes and the study",
+    "schemes": "6 The schemes and the study",
     "reference": "7 Reference solution",
     "figures": "8 The paper's figures, per scheme",
     "relaxation": "9 Pre-relaxation and packed starts",

@@ -16,6 +16,7 @@ from collections import namedtuple
 
 from numba import njit, prange
 
+from sphcore.solver.generalised_walls import fluid_shepard_means
 from sphcore.solver.kernels import WENDLAND_SUPPORT, wendland_pair, wendland_sigma
 from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from sphcore.solver.particle_loops import minimum_of, minimum_of_serial
@@ -147,23 +148,7 @@ def wall_pass(n_fluid, rho0, c0, u, nbr, cnt, start, w, rho, p, u_ghost):
     fluid neighbours); u holds each wall particle's prescribed velocity."""
     nt = cnt.shape[0]
     for i in prange(n_fluid, nt):
-        sw = 0.0
-        sp = 0.0
-        sx = 0.0
-        sy = 0.0
-        o = start[i]
-        for k in range(cnt[i]):
-            q = entry(o, k)
-            j = nbr[q]
-            if j < n_fluid:
-                wij = w[q]
-                sw += wij
-                sp += p[j] * wij
-                sx += u[j, 0] * wij
-                sy += u[j, 1] * wij
-        pw = sp / sw if sw > 0.0 else 0.0
-        ux = sx / sw if sw > 0.0 else 0.0
-        uy = sy / sw if sw > 0.0 else 0.0
+        pw, ux, uy = fluid_shepard_means(i, n_fluid, p, u, nbr, cnt, start, w)
         p[i] = pw
         rho[i] = wall_density(rho0, c0, pw)
         u_ghost[i, 0] = ghost_velocity(u[i, 0], ux)

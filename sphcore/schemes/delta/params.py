@@ -3,14 +3,14 @@ resolved per resolution; and its sensitivity variants' changes."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from sphcore.params import RunParams, check_number
+from sphcore.schemes.auto_step import AutoSoundSpeed
 
 
 @dataclass(frozen=True)
-class DeltaParams(RunParams):
+class DeltaParams(RunParams, AutoSoundSpeed):
     """Physics and numerics of one `delta` run (SI units; docs/schemes/delta.md)."""
 
     length: float = 1e-3  # cavity side L [m]
@@ -42,12 +42,6 @@ class DeltaParams(RunParams):
         if self.kernel != "wendland_c2":
             raise ValueError(f"parameter 'kernel' must be 'wendland_c2' for the delta scheme, "
                              f"got {self.kernel!r}")
-
-    def c0(self, n: int) -> float:
-        """Sound speed [m/s] at n x n: the set value, or auto 10 U max(1, sqrt(n/Re))."""
-        if self.sound_speed is not None:
-            return float(self.sound_speed)
-        return 10.0 * self.lid_speed * max(1.0, math.sqrt(n / self.reynolds))
 
 
 def c0_half(base: DeltaParams, n: int) -> DeltaParams:

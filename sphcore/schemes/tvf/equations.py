@@ -17,6 +17,7 @@ from collections import namedtuple
 
 from numba import njit, prange
 
+from sphcore.solver.generalised_walls import fluid_shepard_means
 from sphcore.solver.kernels import QUINTIC_SUPPORT, quintic_pair, quintic_sigma, quintic_w
 from sphcore.solver.neighbours import new_pair_rows, refresh_verlet_rows, row_width
 from sphcore.solver.particle_loops import minimum_of, minimum_of_serial
@@ -157,23 +158,7 @@ def wall_pass(n_fluid, rho0, p0, u, u_wall, nbr, cnt, start, w, rho, p, u_ghost)
     neighbours), rho_w from the inverse EOS, u_ghost = 2 u_prescribed - sum u_f W / sum W."""
     nt = cnt.shape[0]
     for i in prange(n_fluid, nt):
-        sw = 0.0
-        sp = 0.0
-        sx = 0.0
-        sy = 0.0
-        o = start[i]
-        for k in range(cnt[i]):
-            q = entry(o, k)
-            j = nbr[q]
-            if j < n_fluid:
-                wij = w[q]
-                sw += wij
-                sp += p[j] * wij
-                sx += u[j, 0] * wij
-                sy += u[j, 1] * wij
-        pw = sp / sw if sw > 0.0 else 0.0
-        ux = sx / sw if sw > 0.0 else 0.0
-        uy = sy / sw if sw > 0.0 else 0.0
+        pw, ux, uy = fluid_shepard_means(i, n_fluid, p, u, nbr, cnt, start, w)
         p[i] = pw
         rho[i] = wall_density(rho0, p0, pw)
         u_ghost[i, 0] = ghost_velocity(u_wall[i, 0], ux)

@@ -3,14 +3,14 @@ per resolution; and its sensitivity variants' changes."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from sphcore.params import RunParams, check_number
+from sphcore.schemes.auto_step import AutoSoundSpeed
 
 
 @dataclass(frozen=True)
-class TVFParams(RunParams):
+class TVFParams(RunParams, AutoSoundSpeed):
     """Physics and numerics of one `tvf` run (SI units; docs/schemes/tvf.md). None means `auto`."""
 
     length: float = 1e-3  # cavity side L [m]
@@ -39,12 +39,6 @@ class TVFParams(RunParams):
         if self.kernel != "quintic_spline":
             raise ValueError(f"parameter 'kernel' must be 'quintic_spline' for the tvf scheme, "
                              f"got {self.kernel!r}")
-
-    def c0(self, n: int) -> float:
-        """Sound speed [m/s] at n x n: the set value, or auto 10 U max(1, sqrt(n/Re))."""
-        if self.sound_speed is not None:
-            return float(self.sound_speed)
-        return 10.0 * self.lid_speed * max(1.0, math.sqrt(n / self.reynolds))
 
     def p_background(self, n: int) -> float:
         """Background pressure p_b [Pa]: the set value, or p0 = rho0 c0^2."""

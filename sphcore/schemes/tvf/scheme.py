@@ -16,6 +16,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sphcore.schemes.auto_step import (
+    acoustic_and_viscous_limits,
+    set_or_covering,
+    set_or_smallest,
+)
 from sphcore.schemes.tvf.params import TVFParams
 from sphcore.solver.particles import Particles
 
@@ -36,30 +41,20 @@ WALL_LAYERS = 4
 KERNEL_SUPPORT = 3.0  # in units of h: the quintic's (solver.kernels.QUINTIC_SUPPORT; tested)
 
 
-def _h(params: TVFParams, n: int) -> float:
-    return params.h_factor * params.length / n
-
-
 def timestep_limits(params: TVFParams, n: int) -> dict[str, float]:
-    """Time-step limits [s]: acoustic 0.25 h/(c0 + U) and viscous 0.125 h^2/nu
-    (docs/schemes/tvf.md, "Time stepping")."""
-    h = _h(params, n)
-    return {"acoustic": 0.25 * h / (params.c0(n) + params.lid_speed),
-            "viscous": 0.125 * h * h / params.nu}
+    """Time-step limits [s] with h = h_factor L/n: acoustic 0.25 h/(c0 + U) and viscous
+    0.125 h^2/nu (docs/schemes/tvf.md, "Time stepping")."""
+    return acoustic_and_viscous_limits(params, n)
 
 
 def resolved_dt(params: TVFParams, n: int) -> float:
     """The time step [s]: the set dt, or the smallest stability limit (`auto`)."""
-    if params.dt is not None:
-        return float(params.dt)
-    return min(timestep_limits(params, n).values())
+    return set_or_smallest(params.dt, timestep_limits(params, n))
 
 
 def resolved_steps(params: TVFParams, n: int) -> int:
     """Steps of a run: the set steps, or ceil(t_end / dt)."""
-    if params.steps is not None:
-        return params.steps
-    return max(1, math.ceil(params.t_end / resolved_dt(params, n) - 1e-9))
+    return set_or_covering(params.steps, params.t_end, resolved_dt(params, n))
 
 
 def constants(state: Particles, params: TVFParams) -> TVFConstants:
