@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+from sphcore.schemes import REGISTRY
+
 CHILD = """
 import os, sys, time
 from sphcore.runtime.compile_lock import first_compile
@@ -107,7 +109,7 @@ print(sum(sum(s.cache_hits.values()) for s in stats),
 """
 
 
-def test_both_schemes_time_stepping_loads_from_the_cache_in_the_next_process(
+def test_every_schemes_time_stepping_loads_from_the_cache_in_the_next_process(
         tmp_path: Path) -> None:
     # Anything in the compiled step that Numba cannot cache (a thread count read inside it
     # is one: a dynamic global) would have every job compile the solver again, for seconds.
@@ -118,5 +120,7 @@ def test_both_schemes_time_stepping_loads_from_the_cache_in_the_next_process(
                              text=True, env=env, timeout=900, check=True)
         counts.append([int(v) for v in out.stdout.split()[-2:]])
     (hits1, misses1), (hits2, misses2) = counts
-    assert hits1 == 0 and misses1 == 2  # compiled once per scheme
-    assert (hits2, misses2) == (2, 0), f"second process: {hits2} cache hits, {misses2} misses"
+    schemes = len(REGISTRY)
+    assert hits1 == 0 and misses1 == schemes  # compiled once per scheme
+    assert (hits2, misses2) == (schemes, 0), \
+        f"second process: {hits2} cache hits, {misses2} misses"

@@ -716,3 +716,24 @@ def test_every_caption_has_one_source() -> None:
     assert not list((root / "workflow" / "report").glob("fig*.rst"))
     rules = (root / "workflow" / "rules" / "postprocess.smk").read_text()
     assert rules.count("{CAPTIONS_DIR}/") >= 3 and "../report/fig" not in rules
+
+
+def test_page_one_says_what_the_schemes_say_together() -> None:
+    """At the fine resolution (claim_fine_n) each scheme's random/regular error and noise
+    ratios, and under which scheme the layout weighs most and least on the error."""
+    from sphcore.post.config import PostConfig
+    from sphcore.present.report.answer import together_sentences
+
+    rows = []
+    for scheme, (err, noise) in {"a": (2.0, 10.0), "b": (4.0, 50.0), "c": (1.1, 3.0)}.items():
+        for dist, e, z in (("regular", 0.01, 1e-4), ("random", 0.01 * err, 1e-4 * noise)):
+            for n in (40, 60):
+                rows.append({"scheme": scheme, "distribution": dist, "n": n, "start": "layout",
+                             "complete": 1, "common_rms_error_over_U": e,
+                             "profile_noise_over_U": z})
+    groups = pd.DataFrame(rows)
+    (text,) = together_sentences(groups, ["a", "b", "c"], PostConfig(claim_fine_n=60))
+    assert text.startswith("At 60² the field error of the random start over the lattice's is "
+                           "2 under a, 4 under b and 1.1 under c (noise: 10, 50 and 3)")
+    assert text.endswith("weighs most on the error under b, least under c.")
+    assert together_sentences(groups, ["a"], PostConfig()) == []  # one scheme: nothing to add

@@ -223,6 +223,38 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
             "doubtful": doubtful}
 
 
+def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -> list[str]:
+    """What the schemes say together, in one sentence: at the fine resolution
+    (``claim_fine_n``, or the finest the schemes share), each scheme's random/regular field
+    error and noise ratios, and under which scheme the layout weighs most and least on the
+    error."""
+    if len(schemes) < 2:
+        return []
+    shared = set.intersection(*[
+        {int(n) for n in groups.loc[(groups["scheme"] == s) & (groups["start"] == "layout"),
+                                     "n"]} for s in schemes])
+    fine = cfg.claim_fine_n if cfg.claim_fine_n in shared else max(shared, default=None)
+    if fine is None:
+        return []
+
+    def ratio(s: str, col: str) -> float:
+        return _g(groups, s, "random", fine, col) / _g(groups, s, "regular", fine, col)
+
+    err = {s: ratio(s, ERROR) for s in schemes}
+    noise = {s: ratio(s, NOISE) for s in schemes}
+    if not all(math.isfinite(v) for v in (*err.values(), *noise.values())):
+        return []
+
+    def listed(values: Mapping[str, float], names: bool) -> str:
+        parts = [_num2(v) + (f" under {s}" if names else "") for s, v in values.items()]
+        return ", ".join(parts[:-1]) + " and " + parts[-1]
+
+    most, least = max(err, key=err.get), min(err, key=err.get)
+    return [f"At {fine}² the field error of the random start over the lattice's is "
+            f"{listed(err, True)} (noise: {listed(noise, False)}): the layout weighs most on "
+            f"the error under {most}, least under {least}."]
+
+
 def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
                    no80: pd.DataFrame | None, parts: pd.DataFrame | None,
                    schemes: Sequence[str], config: Mapping[str, Any],
@@ -265,6 +297,7 @@ def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
     one_seed = bool(seeds) and max(seeds) <= 1
     return {
         "schemes": per_scheme,
+        "together": together_sentences(groups, schemes, cfg),
         "matrix": matrix,
         "one_seed": one_seed,
         "seeds": seeds,
