@@ -233,8 +233,7 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
     """Per scheme, the facts of the doubtful runs for section 4 (from the metrics table)."""
     out = []
     for entry in answer["schemes"]:
-        s = entry["scheme"]
-        d = entry["doubt"]
+        s, d = entry["scheme"], entry["doubt"]
         sub = groups[groups["scheme"] == s]
         top = sub["n"].max() if len(sub) else None
         fine = sub[sub["n"] == top] if top is not None else sub
