@@ -6,6 +6,7 @@ particles, thread independence, the formulation's constants, and a spun-up cavit
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,7 +37,7 @@ from sphcore.solver.neighbours import new_pair_rows, new_verlet_rows
 
 # L = U = rho0 = 1 and nu = 0.01 (Re = 100) keep the steps few
 UNIT = dict(length=1.0, lid_speed=1.0, rho0=1.0, eta=0.01)
-CONFIG = __import__("pathlib").Path(__file__).resolve().parents[1] / "config.yaml"
+CONFIG = Path(__file__).resolve().parents[1] / "config.yaml"
 
 
 def test_wendland_c2_integrates_to_one_with_support_2h() -> None:

@@ -8,24 +8,17 @@ import dataclasses
 import math
 import re
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import pandas as pd
 
 from sphcore.params import DISTRIBUTIONS
 from sphcore.post.config import PostConfig
+from sphcore.post.tables import table_bool
 from sphcore.post.verdicts import NOISE, PRIMARY_ERROR
 
 # the measures whose comparisons decide each claim (sphcore.post.verdicts)
 DECIDING = {1: (NOISE,), 2: (NOISE,), 3: (PRIMARY_ERROR,), 4: (PRIMARY_ERROR,),
             5: (PRIMARY_ERROR, NOISE), 6: (PRIMARY_ERROR, NOISE)}
-
-
-def _true(value: Any) -> bool:
-    """A table's boolean cell (True, "True", 1, "1") as a bool."""
-    if isinstance(value, str):
-        return value.strip().lower() in ("true", "1", "yes")
-    return bool(value) and not (isinstance(value, float) and math.isnan(value))
 
 
 def claim_cases(cid: int, resolutions: Sequence[int], cfg: PostConfig
@@ -64,7 +57,7 @@ def doubts(groups: pd.DataFrame, scheme: str, viscous_ratio: Mapping[int, float]
     over = {int(n): float(x) for n, x in viscous_ratio.items() if x > 1.0 + 1e-9}
     unsteady, hot, bad = [], [], set()
     for _, r in sub.iterrows():
-        key = (str(r["distribution"]), int(r["n"]), _true(r["relaxed"]))
+        key = (str(r["distribution"]), int(r["n"]), table_bool(r["relaxed"]))
         start = str(r.get("start", "layout"))
         name = f"{r['distribution']}_{int(r['n'])}" + ("" if start == "layout" else f"_{start}")
         if "steady" in r and r["steady"] is not None and not pd.isna(r["steady"]) \

@@ -58,6 +58,17 @@ def rows_to_columns(rows: Sequence[Mapping[str, Any]]) -> dict[str, list[Any]]:
     return {k: [row.get(k) for row in rows] for k in names}
 
 
+def table_bool(value: Any) -> bool:
+    """A table's boolean cell (True, "True", 1, "1", "yes") as a bool; NaN and the rest are
+    False."""
+    if isinstance(value, str):
+        return value.strip().lower() in ("true", "1", "yes")
+    try:
+        return bool(value) and not (isinstance(value, float) and math.isnan(value))
+    except (TypeError, ValueError):
+        return False
+
+
 def _missing(value: Any) -> bool:
     return value is None or (isinstance(value, float | np.floating) and math.isnan(value))
 

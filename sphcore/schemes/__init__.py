@@ -25,10 +25,9 @@ REGISTRY: dict[str, SchemeRecord] = {s.name: s for s in _SCHEMES}
 SCHEME_NAMES = tuple(REGISTRY)
 PARAMS_BY_SCHEME: dict[str, type] = {s.name: s.params for s in _SCHEMES}
 # sensitivity variant name -> {scheme name: variant} (one name may serve several schemes)
-VARIANTS: dict[str, dict[str, Variant]] = {}
-for _s in _SCHEMES:
-    for _name, _variant in _s.variants.items():
-        VARIANTS.setdefault(_name, {})[_s.name] = _variant
+VARIANTS: dict[str, dict[str, Variant]] = {
+    name: {s.name: s.variants[name] for s in _SCHEMES if name in s.variants}
+    for name in dict.fromkeys(v for s in _SCHEMES for v in s.variants)}
 
 __all__ = ["PARAMS_BY_SCHEME", "REGISTRY", "SCHEME_NAMES", "VARIANTS", "SchemeRecord",
            "Variant", "get_record", "get_scheme", "params_from_dict", "timestep_warnings"]

@@ -271,15 +271,6 @@ def _read_csv(path: PathLike | None, what: str, notes: list[str]) -> pd.DataFram
         return None
 
 
-def _as_bool(value: Any) -> bool:
-    if isinstance(value, str):
-        return value.strip().lower() in ("true", "1", "yes")
-    try:
-        return bool(value) and not (isinstance(value, float) and math.isnan(value))
-    except (TypeError, ValueError):
-        return False
-
-
 def numeric_columns(df: pd.DataFrame) -> list[str]:
     """Metric columns: numeric (not bool) and not an identifying column."""
     return [

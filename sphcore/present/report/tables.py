@@ -13,10 +13,10 @@ import numpy as np
 import pandas as pd
 
 from sphcore.post.statistics import mean_interval
+from sphcore.post.tables import table_bool
 from sphcore.present.names import SCHEME_TITLES
 from sphcore.present.report.formatting import (
     PRINT_WIDTH_MM,
-    _as_bool,
     column_formatter,
     text_width_mm,
 )
@@ -76,7 +76,7 @@ INTERVAL_KEYS = tuple(dict.fromkeys(c.key for c in (*ERROR_COLUMNS, *NOISE_COLUM
 def layout_label(distribution: str, relaxed: Any, start: Any = "layout") -> str:
     """'random', 'random, relaxed', 'random, packed'."""
     name = LAYOUT_NAMES.get(str(distribution), str(distribution))
-    if _as_bool(relaxed):
+    if table_bool(relaxed):
         return f"{name}, relaxed"
     return f"{name}, {start}" if isinstance(start, str) and start not in ("layout", "") \
         else name
@@ -87,14 +87,14 @@ def start_of(row: Any) -> str:
     start = row.get("start") if hasattr(row, "get") else None
     if isinstance(start, str) and start:
         return start
-    return "relaxed" if _as_bool(row.get("relaxed")) else "layout"
+    return "relaxed" if table_bool(row.get("relaxed")) else "layout"
 
 
 def plain_cases(df: pd.DataFrame) -> pd.Series:
     """Rows that started from their own layout (not relaxed, not packed)."""
     if "start" in df:
         return df["start"].fillna("layout").astype(str) == "layout"
-    return ~df["relaxed"].map(_as_bool)
+    return ~df["relaxed"].map(table_bool)
 
 
 def _sorted(df: pd.DataFrame, schemes: Sequence[str]) -> pd.DataFrame:
@@ -111,7 +111,7 @@ def with_derived(metrics: pd.DataFrame) -> pd.DataFrame:
     """The metrics table with the report's derived columns (the mean noise floor of the two
     centrelines) and ``scheme``/``relaxed``/``steady`` in their plain types."""
     df = metrics.copy()
-    df["relaxed"] = df["relaxed"].map(_as_bool) if "relaxed" in df else False
+    df["relaxed"] = df["relaxed"].map(table_bool) if "relaxed" in df else False
     if "seed" not in df:
         df["seed"] = 1
     if "status" not in df:
@@ -121,7 +121,7 @@ def with_derived(metrics: pd.DataFrame) -> pd.DataFrame:
     if floors:
         df["noise_floor_over_U"] = df[floors].mean(axis=1)
     if "steady" in df:
-        df["steady"] = df["steady"].map(lambda v: _as_bool(v) if pd.notna(v) else np.nan)
+        df["steady"] = df["steady"].map(lambda v: table_bool(v) if pd.notna(v) else np.nan)
     df["start"] = [start_of(r) for _, r in df.iterrows()]
     return df
 
@@ -163,7 +163,7 @@ def case_groups(metrics: pd.DataFrame, summary: pd.DataFrame | None,
     out = pd.DataFrame(rows)
     if summary is not None and not summary.empty and len(out):
         s = summary.copy()
-        s["relaxed"] = s["relaxed"].map(_as_bool)
+        s["relaxed"] = s["relaxed"].map(table_bool)
         if "start" not in s:
             s["start"] = np.where(s["relaxed"], "relaxed", "layout")
         bounds = [c for c in s.columns if c.endswith("_lo") or c.endswith("_hi")]
