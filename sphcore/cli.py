@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sphcore.params import BOUNDARIES, DISTRIBUTIONS, CaseSpec
+from sphcore.records import CHECKPOINT_EVERY
 from sphcore.schemes import PARAMS_BY_SCHEME, REGISTRY, SCHEME_NAMES, params_from_dict
 
 PHYSICS = ("length", "lid_speed", "rho0", "eta")
@@ -95,6 +96,14 @@ def _parser() -> argparse.ArgumentParser:
                       help="store the time history every this many steps (default 1)")
     opts.add_argument("--threads", type=_int_at_least(1), default=1,
                       help="Numba threads for this run (default 1)")
+    opts.add_argument("--checkpoint-every", type=_int_at_least(1), default=None,
+                      help="save the run's state beside -o as RUN.checkpoint.h5 every this "
+                           f"many steps (default {CHECKPOINT_EVERY}); removed when the run "
+                           "file is written")
+    opts.add_argument("--resume", action="store_true",
+                      help="continue from the checkpoint beside -o when it belongs to this run "
+                           "(same scheme, parameters, layout and solver sources); otherwise "
+                           "start afresh and say why")
     opts.add_argument("--initial", type=Path,
                       help="start from the final positions of this run file (at rest)")
     opts.add_argument("--relaxed", action="store_true",
@@ -181,7 +190,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         data = run_case(case, params, args.output, snapshot_every=args.snapshot_every,
                         history_every=args.history_every, threads=args.threads,
-                        initial_file=args.initial, progress=not args.quiet)
+                        initial_file=args.initial, progress=not args.quiet,
+                        checkpoint_every=args.checkpoint_every or CHECKPOINT_EVERY,
+                        resume=args.resume)
     except SimulationDiverged as err:
         print(f"sphcore: {err}", file=sys.stderr)
         return 3

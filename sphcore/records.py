@@ -1,11 +1,15 @@
-"""The run-record vocabulary every layer shares: history columns, run statuses and the
-divergence error. A leaf: imports nothing from sphcore."""
+"""The run-record vocabulary every layer shares: history columns, run statuses, the
+divergence error and the default checkpoint spacing. A leaf: imports nothing from sphcore."""
 
 from __future__ import annotations
 
 STATUS_COMPLETE = "complete"
 STATUS_DIVERGED = "diverged"
 STATUSES = (STATUS_COMPLETE, STATUS_DIVERGED)
+
+# Steps (packing: iterations) between checkpoints by default: under 1 % of a run's time here
+# and a few seconds of work at 80^2 (docs/performance.md, "Checkpoints").
+CHECKPOINT_EVERY = 1000
 
 # History columns, in storage order: name -> (unit, description). A scheme fills the columns it
 # names in its HISTORY (the others stay NaN and are not written); column k of the loop's history

@@ -24,7 +24,7 @@ ALLOWED = {
     "runtime": {"records", "sources"},
     "solver": {"records", "runtime"},
     "schemes": {"params", "records", "solver"},
-    "files": {"<root>", "records", "sources"},
+    "files": {"<root>", "records", "solver", "sources"},
     "cavity": {"files", "params", "records", "runtime", "schemes", "solver"},
     "study": {"params", "schemes"},
     "reference": {"files", "lazy_names"},

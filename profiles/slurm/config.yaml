@@ -14,7 +14,10 @@ latency-wait: 60           # [s] a shared file system can show a job's outputs l
 printshellcmds: true
 show-failed-logs: true
 rerun-incomplete: true
-retries: 1                 # one resubmission of a failed job (e.g. a node failure)
+retries: 1                 # one resubmission of a failed job (a node failure, a time limit):
+                           # an SPH job resumes from its last checkpoint (resources.checkpoint_every)
+# Wall time per job: the SPH rules (initial layout aside) ask for resources.runtime_min_per_run
+# minutes of config.yaml times the attempt (30, then 60 on the retry); the others as below.
 
 # Where the jobs go: replace the two placeholders once, in the `initial` entry; the other rules
 # reuse it (YAML alias *cluster). `sacctmgr show assoc user=$USER format=account,partition`

@@ -12,6 +12,7 @@ import numpy as np
 
 from sphcore.cavity.layouts import fluid_layout, particle_mass, spacing
 from sphcore.cavity.walls import wall_particles
+from sphcore.files.checkpoints import CheckpointFile, checkpoint_path, initial_hash
 from sphcore.files.runs import (
     RunData,
     prepare_output,
@@ -21,7 +22,7 @@ from sphcore.files.runs import (
     write_run,
 )
 from sphcore.params import CaseSpec
-from sphcore.records import STATUS_COMPLETE, SimulationDiverged
+from sphcore.records import CHECKPOINT_EVERY, STATUS_COMPLETE, SimulationDiverged
 from sphcore.schemes import get_scheme, timestep_warnings
 from sphcore.solver.loop import RunResult, simulate
 from sphcore.solver.particles import Particles
@@ -162,19 +163,40 @@ def diverged_path(out: str | Path) -> Path:
     return out.with_name(f"{out.stem}.diverged{out.suffix}")
 
 
-def finish(data: RunData, out: Path, on_divergence: str, what: str) -> RunData:
-    """Write ``data`` to ``out``, applying the divergence policy: a diverged ``fail`` run is
-    kept as run.diverged.h5 (never at ``out``) and raises; ``record`` keeps it at ``out``."""
+def check_on_divergence(on_divergence: str) -> None:
+    """One error when the divergence policy is not one of ON_DIVERGENCE."""
     if on_divergence not in ON_DIVERGENCE:
         raise ValueError(f"on_divergence must be one of {ON_DIVERGENCE}, got {on_divergence!r}")
+
+
+def run_checkpoint(out: Path, stage: str, case: CaseSpec, params: Any, particles: Particles,
+                   every: int, resume: bool, **identity: Any) -> CheckpointFile:
+    """The checkpoint beside ``out`` of one stage of a case: used on ``resume`` only when it
+    was made by the same stage, case, scheme, parameters, initial particles and solver
+    sources (and the ``identity`` given: step counts, spacing, stopping rule)."""
+    return CheckpointFile(checkpoint_path(out), every, {
+        "stage": stage, "case": case.case_id, "scheme": params.scheme,
+        "params": params.to_dict(),
+        "initial": initial_hash(particles.x, particles.v, particles.rho, particles.p,
+                                particles.e, particles.mass),
+        **identity}, resume=resume, label=f"{case.case_id} ({stage})")
+
+
+def finish(data: RunData, out: Path, on_divergence: str, what: str) -> RunData:
+    """Write ``data`` to ``out``, applying the divergence policy: a diverged ``fail`` run is
+    kept as run.diverged.h5 (never at ``out``) and raises; ``record`` keeps it at ``out``.
+    The run's checkpoint goes once its file is written (the run has ended either way)."""
+    check_on_divergence(on_divergence)
     if data.attrs["status"] == STATUS_COMPLETE or on_divergence == "record":
         write_run(out, data)
+        checkpoint_path(out).unlink(missing_ok=True)
         if data.attrs["status"] != STATUS_COMPLETE:
             log.warning("%s: %s; recorded as %s with status 'diverged' (on_divergence: record)",
                         what, data.attrs["message"], out)
         return data
     kept = diverged_path(out)
     write_run(kept, data)
+    checkpoint_path(out).unlink(missing_ok=True)
     raise SimulationDiverged(
         f"{what}: {data.attrs['message']}. Its last good state is in {kept} (status "
         "'diverged'). Lower dt or check the parameters, or set study.on_divergence: record to "
@@ -184,7 +206,8 @@ def finish(data: RunData, out: Path, on_divergence: str, what: str) -> RunData:
 def run_case(case: CaseSpec, params: Any, out: str | Path, *, snapshot_every: int = 0,
              snapshots: int = 0, history_every: int = 1, threads: int = 1,
              initial_file: str | Path | None = None, on_divergence: str = "fail",
-             progress: bool = True) -> RunData:
+             progress: bool = True, checkpoint_every: int = CHECKPOINT_EVERY,
+             resume: bool = False) -> RunData:
     """Run one case and write its run file to ``out`` (see ``finish`` for a diverged run).
 
     Snapshots every ``snapshot_every`` steps, or ``snapshots`` of them equally spaced (every
@@ -193,7 +216,11 @@ def run_case(case: CaseSpec, params: Any, out: str | Path, *, snapshot_every: in
     ``initial_file``: a run file (an initial state or a relaxation) whose final positions start
     this run, at rest. Leftovers of an earlier attempt (run.diverged.h5, temporary files) go
     first; the output is checked to be writable before the first step.
+
+    The state is saved beside ``out`` every ``checkpoint_every`` steps (files.checkpoints);
+    ``resume`` continues from that checkpoint when it belongs to this run.
     """
+    check_on_divergence(on_divergence)
     out = prepare_output(out, also_remove=[diverged_path(out)])
     fluid_x = None
     extra: dict[str, Any] = {}
@@ -210,9 +237,12 @@ def run_case(case: CaseSpec, params: Any, out: str | Path, *, snapshot_every: in
     for warning in timestep_warnings(scheme, params, case.n):
         log.warning(warning)
     t0 = time.perf_counter()
+    saves = run_checkpoint(out, "run", case, params, particles, checkpoint_every, resume,
+                           snapshot_every=snapshot_every, history_every=history_every,
+                           steps=scheme.resolved_steps(params, case.n))
     result = simulate(particles, scheme, params, snapshot_every=snapshot_every,
                       history_every=history_every, threads=threads, progress=progress,
-                      label=case.case_id)
+                      label=case.case_id, checkpoint=saves)
     log.info("%s: %s in %.1f s (%.3g particle-steps/s)", case.case_id, result.message,
              time.perf_counter() - t0, result.particle_steps_per_second)
     data = result_to_run_data(result, particles, case, params, extra)

@@ -20,9 +20,15 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from sphcore.cavity.case import initial_particles, read_start, result_to_run_data
+from sphcore.cavity.case import (
+    initial_particles,
+    read_start,
+    result_to_run_data,
+    run_checkpoint,
+)
+from sphcore.files.checkpoints import checkpoint_path
 from sphcore.files.runs import prepare_output, read_run, write_run
-from sphcore.records import STATUS_COMPLETE
+from sphcore.records import CHECKPOINT_EVERY, STATUS_COMPLETE
 from sphcore.runtime.compile_lock import first_compile
 from sphcore.schemes import get_scheme
 from sphcore.solver.kernels import (
@@ -35,6 +41,7 @@ from sphcore.solver.kernels import (
 )
 from sphcore.solver.loop import RunResult
 from sphcore.solver.neighbours import new_verlet_rows, refresh_verlet_rows, row_width
+from sphcore.solver.resume import Checkpoint, Saved, held_arrays, put_held_arrays
 from sphcore.solver.row_blocks import ROW_BLOCK, block_end, kernel_row, n_blocks, row_scratch
 
 log = logging.getLogger("sphcore")
@@ -91,13 +98,14 @@ def gradient_sum(x, n_fluid, h, kernel, volume, cand, ncand, start, width, out):
 
 
 @njit(cache=True)
-def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, rows, grad):
-    """The descent loop in place; returns (iterations, last largest move [m], rows)."""
+def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, it, stop_at, dt2, rows, grad):
+    """The descent loop in place from iteration ``it`` up to ``stop_at`` with the step dt2
+    held so far; returns (iterations, last largest move [m], dt2, rows, ended): ended when
+    the largest move fell below ``tolerance`` h or nothing moves, so a descent run in chunks
+    has the bits of one run whole."""
     support = _support(kernel) * h
-    dt2 = 0.0
     move = math.inf
-    it = 0
-    while it < max_iterations:
+    while it < stop_at:
         rows = refresh_verlet_rows(x, n_fluid, support, SKIN * h, rows)
         gradient_sum(x, n_fluid, h, kernel, volume, rows.cand, rows.ncand, rows.start,
                      row_width(rows), grad)
@@ -105,7 +113,7 @@ def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, r
         for i in range(n_fluid):
             amax = max(amax, 2.0 * math.hypot(grad[i, 0], grad[i, 1]))
         if amax == 0.0:
-            return it, 0.0, rows
+            return it, 0.0, dt2, rows, True
         step = 0.0625 * h / amax
         dt2 = step if it == 0 else min(dt2, step)
         move = 0.0
@@ -117,8 +125,8 @@ def _descend(x, n_fluid, h, kernel, volume, lo, hi, tolerance, max_iterations, r
                 x[i, c] = new
         it += 1
         if move < tolerance * h:
-            break
-    return it, move, rows
+            return it, move, dt2, rows, True
+    return it, move, dt2, rows, False
 
 
 @dataclass(frozen=True)
@@ -141,9 +149,10 @@ def use_threads(threads: int) -> None:
 
 def pack(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float, kernel: str,
          length: float, tolerance: float = 1e-4, max_iterations: int = 20000,
-         threads: int = 1) -> PackingResult:
+         threads: int = 1, checkpoint: Checkpoint | None = None) -> PackingResult:
     """Pack fluid positions [m] against fixed walls with the named kernel (see the module), on
-    ``threads`` Numba threads (the same positions with any number)."""
+    ``threads`` Numba threads (the same positions with any number). ``checkpoint``: continue
+    from its saved descent, and save it every ``checkpoint.every`` iterations."""
     use_threads(threads)
     kid = KERNELS[kernel][0]
     n_fluid = fluid_x.shape[0]
@@ -153,10 +162,33 @@ def pack(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float, kern
     args = (n_fluid, float(h), kid, float(spacing * spacing), lo, hi, float(tolerance))
     with first_compile("packing"):  # zero iterations: compiles or loads, changes nothing
         rows = new_verlet_rows(x.shape[0], 64)
-        _descend(x, *args, 0, rows, grad)
-    it, move, _ = _descend(x, *args, int(max_iterations), rows, grad)
+        _descend(x, *args, 0, 0, 0.0, rows, grad)
+    it, dt2, move, ended = 0, 0.0, math.inf, False
+    descent = _Descent(x, rows)
+    if checkpoint is not None and (saved := checkpoint.load()) is not None:
+        put_held_arrays(descent, saved.arrays)
+        x, rows = descent.x, descent.rows
+        it = saved.done
+        dt2, move = (float(v) for v in saved.history)
+        log.info("packing: resumed from iteration %d of at most %d", it, max_iterations)
+    every = max_iterations if checkpoint is None else checkpoint.every
+    while not ended and it < max_iterations:
+        it, move, dt2, rows, ended = _descend(x, *args, it, min(max_iterations, it + every),
+                                              dt2, rows, grad)
+        if checkpoint is not None and not ended and it < max_iterations:
+            descent.x, descent.rows = x, rows
+            checkpoint.save(Saved(it, held_arrays(descent), np.array([dt2, move])))
     return PackingResult(x[:n_fluid].copy(), int(it), float(move / h),
                          bool(move < tolerance * h))
+
+
+class _Descent:
+    """What the descent carries between chunks besides its iteration, dt2 and last move: the
+    positions of fluid and walls [m] and the Verlet rows (their reference positions)."""
+
+    def __init__(self, x: np.ndarray, rows: object) -> None:
+        self.x = x
+        self.rows = rows
 
 
 def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: float,
@@ -209,17 +241,23 @@ def layout_quality(fluid_x: np.ndarray, wall_x: np.ndarray, spacing: float, h: f
 
 
 def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
-              max_iterations: int = 20000, threads: int = 1):
+              max_iterations: int = 20000, threads: int = 1,
+              checkpoint_every: int = CHECKPOINT_EVERY, resume: bool = False):
     """Pack the layout of ``initial_file`` (a case's initial state) with the scheme's kernel and
     walls and write it as a zero-step run file (stage "packing") whose final positions start
-    the ``_packed`` run; attributes say how the descent ended. ``threads``: Numba threads."""
+    the ``_packed`` run; attributes say how the descent ended. ``threads``: Numba threads.
+    The descent is saved beside ``out`` every ``checkpoint_every`` iterations; ``resume``
+    continues from there (cavity.case.run_case)."""
 
     out = prepare_output(out)
     src = read_start(initial_file)
     d = params.length / case.n
     h = params.h_factor * d
+    saves = run_checkpoint(out, "packing", case, params,
+                           initial_particles(case, params, src.final["x"]), checkpoint_every,
+                           resume, tolerance=tolerance, max_iterations=max_iterations)
     res = pack(src.final["x"], src.walls_x, d, h, params.kernel, params.length, tolerance,
-               max_iterations, threads)
+               max_iterations, threads, checkpoint=saves)
     if not res.converged:
         log.warning("%s: packing stopped at the cap of %d iterations (largest move %.3g h)",
                     case.case_id, max_iterations, res.last_move_over_h)
@@ -235,6 +273,7 @@ def pack_case(case, params, initial_file, out, *, tolerance: float = 1e-4,
         "initial_file": str(initial_file)})
     data.attrs["steps"] = 0
     write_run(out, data)
+    checkpoint_path(out).unlink(missing_ok=True)
     log.info("%s: packed in %d iterations (largest move %.3g h)", case.case_id,
              res.iterations, res.last_move_over_h)
     return data

@@ -17,15 +17,17 @@ from typing import Any
 import numpy as np
 
 from sphcore.cavity.case import (
+    check_on_divergence,
     diverged_path,
     finish,
     initial_particles,
     result_to_run_data,
+    run_checkpoint,
     start_positions,
 )
 from sphcore.files.runs import RunData, prepare_output
 from sphcore.params import CaseSpec
-from sphcore.records import STATUS_COMPLETE
+from sphcore.records import CHECKPOINT_EVERY, STATUS_COMPLETE
 from sphcore.schemes import get_scheme
 from sphcore.solver.loop import simulate
 
@@ -66,26 +68,31 @@ def stop_summary(kinetic_energy: np.ndarray, steps_done: int, complete: bool, ke
 def relax_case(case: CaseSpec, params: Any, out: str | Path, *, ke_fraction: float = 1e-3,
                max_steps: int = 20000, min_steps: int = 100,
                initial_file: str | Path | None = None, threads: int = 1,
-               on_divergence: str = "fail", progress: bool = True) -> RunData:
+               on_divergence: str = "fail", progress: bool = True,
+               checkpoint_every: int = CHECKPOINT_EVERY, resume: bool = False) -> RunData:
     """Relax a case's initial layout and write the relaxation as a run file to ``out``.
 
     Its final positions start the sheared ``_relaxed`` run. Attributes say why it stopped
     (``relax_stop_reason``), the peak and final kinetic energy [J/m] and the criterion used. A
     diverged relaxation follows ``on_divergence`` exactly like a run (cavity.case.finish).
+    Checkpoints and ``resume`` as for a run (cavity.case.run_case).
     """
     if not 0 < ke_fraction < 1:
         raise ValueError(f"relaxation ke_fraction must be in (0, 1), got {ke_fraction!r}")
     if not 1 <= min_steps <= max_steps:
         raise ValueError(f"relaxation needs 1 <= min_steps <= max_steps, got {min_steps}, "
                          f"{max_steps}")
+    check_on_divergence(on_divergence)
     out = prepare_output(out, also_remove=[diverged_path(out)])
     fluid_x = None if initial_file is None else start_positions(initial_file)
     still = initial_particles(case, params, fluid_x, lid_speed=0.0)
     scheme = get_scheme(params.scheme)
+    saves = run_checkpoint(out, "relaxation", case, params, still, checkpoint_every, resume,
+                           steps=max_steps, ke_fraction=ke_fraction, min_steps=min_steps)
     result = simulate(still, scheme, params, steps=max_steps, threads=threads,
                       progress=progress, label=f"{case.case_id} (relaxation)",
                       stop=lambda step, hist: settled(step, hist["kinetic_energy"], ke_fraction,
-                                                      min_steps))
+                                                      min_steps), checkpoint=saves)
     summary = stop_summary(result.history["kinetic_energy"], result.steps_done,
                            result.status == STATUS_COMPLETE, ke_fraction, min_steps)
     if summary["relax_stop_reason"] == "max_steps":

@@ -25,6 +25,7 @@ from sphcore.records import (
 )
 from sphcore.runtime.compile_lock import first_compile
 from sphcore.solver.particles import Particles
+from sphcore.solver.resume import Checkpoint, Saved, carried_arrays, put_back
 
 log = logging.getLogger("sphcore")
 
@@ -90,7 +91,8 @@ def check_run_options(steps: int, snapshot_every: int, history_every: int, threa
 def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int | None = None,
              snapshot_every: int = 0, history_every: int = 1, threads: int = 1,
              progress: bool = True, label: str = "run",
-             stop: Callable[[int, dict[str, np.ndarray]], bool] | None = None) -> RunResult:
+             stop: Callable[[int, dict[str, np.ndarray]], bool] | None = None,
+             checkpoint: Checkpoint | None = None) -> RunResult:
     """Run ``scheme`` from ``particles`` (fluid at rest) for ``steps`` (default: the scheme's).
 
     Snapshots (the scheme's SNAPSHOT_FIELDS) every ``snapshot_every`` steps and at the last
@@ -98,6 +100,11 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
     every ``history_every`` steps. ``stop(step, history_so_far)`` is called after each chunk and
     ends the run early when it returns True (pre-relaxation). The particles are not modified.
     Never raises on divergence: the result's status says "diverged" and holds the last good state.
+
+    ``checkpoint``: the run continues from its saved state when it has one, and saves the state
+    after the first chunk that ends at least ``checkpoint.every`` steps after the last save
+    (not at the end). Saving adds no chunk boundary, so a run with checkpoints, and a run
+    resumed from one, has the bits of a run without.
     """
     n_side = round(math.sqrt(particles.n_fluid))
     dt = scheme.resolved_dt(params, n_side)
@@ -118,14 +125,24 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
     marks = set(range(chunk, steps, chunk)) | {steps}
     if snapshot_every:
         marks |= set(range(snapshot_every, steps + 1, snapshot_every))
-    bar = _Progress(steps, label, progress)
     snapshots: list[tuple[int, dict[str, np.ndarray]]] = []
-    done = 0
+    done = saved_at = 0
+    wall_before = 0.0
+    if checkpoint is not None and (saved := checkpoint.load()) is not None:
+        put_back(state, stepper, saved.arrays)
+        hist[:saved.done] = saved.history
+        snapshots = saved.snapshots
+        done = saved_at = saved.done
+        wall_before = saved.wall_seconds
+        log.info("%s: resumed from step %d of %d", label, done, steps)
+    bar = _Progress(steps, label, progress)
     code, bad = FAIL_NONE, -1
     t0 = time.perf_counter()
-    for mark in sorted(marks):
-        with first_compile(f"{scheme.NAME}.advance") if done == 0 else nullcontext():
+    compiled = False
+    for mark in sorted(m for m in marks if m > done):
+        with nullcontext() if compiled else first_compile(f"{scheme.NAME}.advance"):
             did, code, bad = stepper.advance(done == 0, mark - done, hist[done:mark])
+        compiled = True
         done += did
         if code != FAIL_NONE:
             break
@@ -134,7 +151,11 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
             snapshots.append((done, _snapshot(state, stepper, back)))
         if stop is not None and stop(done, _history(hist[:done], 1, scheme.HISTORY)):
             break
-    wall = time.perf_counter() - t0
+        if checkpoint is not None and done - saved_at >= checkpoint.every and done < steps:
+            checkpoint.save(Saved(done, carried_arrays(state, stepper), hist[:done], snapshots,
+                                  wall_before + time.perf_counter() - t0))
+            saved_at = done
+    wall = wall_before + time.perf_counter() - t0
     if code == FAIL_NONE:
         status, message = STATUS_COMPLETE, f"completed {done} steps"
     else:

@@ -81,6 +81,12 @@ PRIORITY_FIELDS = ABOVE_RUNS + 20
 PRIORITY_ANIMATION = ABOVE_RUNS + 10
 
 
+def sph_runtime(wildcards, attempt):
+    """Wall time [min] asked of a cluster for an SPH job: resources.runtime_min_per_run, times
+    the attempt (a retry after a time limit resumes from its checkpoint and has room to end)."""
+    return attempt * config["resources"]["runtime_min_per_run"]
+
+
 def case_dir(key):
     """results/runs/{scheme}/{case} of a case-table key "{scheme}/{case}"."""
     return f"results/runs/{key}"

@@ -30,7 +30,7 @@ rule simulate_variant:
     threads: config["resources"]["threads_per_run"]
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
-        runtime=config["resources"]["runtime_min_per_run"],
+        runtime=sph_runtime,
     conda:
         ENV
     script:

@@ -36,7 +36,7 @@ rule relax:
     threads: config["resources"]["threads_per_run"]
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
-        runtime=config["resources"]["runtime_min_per_run"],
+        runtime=sph_runtime,
     conda:
         ENV
     script:
@@ -59,6 +59,8 @@ rule pack:
     benchmark:
         "benchmarks/pack/{scheme}/{packed_case}.tsv"
     threads: config["resources"]["threads_per_run"]
+    resources:
+        runtime=sph_runtime,
     conda:
         ENV
     script:
@@ -86,7 +88,7 @@ rule simulate:
     threads: config["resources"]["threads_per_run"]
     resources:
         mem_mb=config["resources"]["mem_mb_per_run"],
-        runtime=config["resources"]["runtime_min_per_run"],
+        runtime=sph_runtime,
     conda:
         ENV
     script:

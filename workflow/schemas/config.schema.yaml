@@ -137,6 +137,7 @@ properties:
       threads_per_run: {description: "Numba threads per SPH run, relaxation and packing", type: integer, minimum: 1, default: 1}
       mem_mb_per_run: {description: "memory per SPH job [MB]", type: integer, minimum: 100, default: 1000}
       runtime_min_per_run: {description: "wall time per SPH job [min]", type: integer, minimum: 1, default: 30}
+      checkpoint_every: {description: "steps (packing: iterations) between an SPH job's checkpoints; a killed job resumes from the last with the same bits", type: integer, minimum: 1, default: 1000}
   relaxation:
     type: object
     additionalProperties: false

@@ -1,5 +1,6 @@
 """Rule pack: a packed start (residual descent on the kernel-gradient sum with the scheme's
-kernel and walls) from its parent's random layout; its positions start the ``_packed`` run."""
+kernel and walls) from its parent's random layout; its positions start the ``_packed`` run. A
+killed descent resumes from packed.checkpoint.h5 (scripts/simulate.py)."""
 
 import json
 
@@ -15,4 +16,5 @@ with step_logging(sm.log[0], f"pack {sm.wildcards.scheme}/{sm.wildcards.packed_c
     cfg = sm.params.packing
     pack_case(case_from_params(sm.params.case), params_from_dict(json.loads(sm.params.scheme)),
               sm.input[0], sm.output[0], tolerance=cfg["tolerance"],
-              max_iterations=cfg["max_iterations"], threads=sm.threads)
+              max_iterations=cfg["max_iterations"], threads=sm.threads,
+              checkpoint_every=sm.config["resources"]["checkpoint_every"], resume=True)

@@ -1,8 +1,9 @@
 """Rule simulate: the sheared cavity run of one case (divergence policy: cavity.case.finish)
 and its ParaView sidecars (sphcore.files.xdmf), which point into run.h5.
 
-The policy is read from the config, not a param, so switching it reruns nothing that already
-finished.
+The policy and the checkpoint spacing are read from the config, not params, so switching them
+reruns nothing that already finished. A job always resumes: run again after a kill, it
+continues from its checkpoint (run.checkpoint.h5) and its log says "resumed from step N of M".
 """
 
 import json
@@ -20,5 +21,6 @@ with step_logging(sm.log[0], f"simulate {sm.wildcards.scheme}/{sm.wildcards.case
     run_case(case_from_params(sm.params.case), params_from_dict(json.loads(sm.params.scheme)),
              sm.output.run, snapshots=sm.params.snapshots,
              history_every=sm.params.history_every, threads=sm.threads, initial_file=sm.input[0],
-             on_divergence=sm.config["study"]["on_divergence"])
+             on_divergence=sm.config["study"]["on_divergence"],
+             checkpoint_every=sm.config["resources"]["checkpoint_every"], resume=True)
     write_xdmf(sm.output.run, sm.output.xdmf)
