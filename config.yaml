@@ -63,7 +63,7 @@ resources:
   threads_per_run: 1       # Numba threads per SPH run, relaxation and packing (-j2: two at once)
   mem_mb_per_run: 1000     # memory requested per SPH job [MB] (cluster profiles)
   runtime_min_per_run: 30  # wall time requested per SPH job [min] (cluster profiles)
-  checkpoint_every: 1000   # save an SPH job's state every this many steps (packing: iterations);
+  checkpoint_every: 2000   # save an SPH job's state every this many steps (packing: iterations);
                            # a killed job resumes from it with the same bits (changes no result)
 
 relaxation:                # the paper's "allowed to reach equilibrium" 60^2 random start

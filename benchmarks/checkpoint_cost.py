@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--schemes", nargs="+", default=list(SCHEME_NAMES))
     ap.add_argument("--sizes", nargs="+", type=int, default=[40, 80])
-    ap.add_argument("--every", type=int, default=1000)
+    ap.add_argument("--every", type=int, default=2000)
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)

@@ -7,9 +7,9 @@ STATUS_COMPLETE = "complete"
 STATUS_DIVERGED = "diverged"
 STATUSES = (STATUS_COMPLETE, STATUS_DIVERGED)
 
-# Steps (packing: iterations) between checkpoints by default: under 1 % of a run's time here
+# Steps (packing: iterations) between checkpoints by default: under 2 % of a run's time here
 # and a few seconds of work at 80^2 (docs/performance.md, "Checkpoints").
-CHECKPOINT_EVERY = 1000
+CHECKPOINT_EVERY = 2000
 
 # History columns, in storage order: name -> (unit, description). A scheme fills the columns it
 # names in its HISTORY (the others stay NaN and are not written); column k of the loop's history

@@ -384,3 +384,20 @@ def test_checkpoint_every_must_be_a_positive_integer(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="checkpoint_every must be an integer >= 1"):
         run_case(CaseSpec("random", 12, seed=1), _short(), tmp_path / "run.h5",
                  checkpoint_every=0, progress=False)
+
+
+def test_a_job_log_gets_one_progress_line_per_tenth_with_rate_and_time_left(
+        tmp_path: Path, caplog) -> None:
+    with caplog.at_level(logging.INFO, logger="sphcore"):
+        run_case(CaseSpec("random", 12, seed=1), _short(), tmp_path / "run.h5", progress=True)
+    lines = [r.getMessage() for r in caplog.records if "steps (" in r.getMessage()]
+    assert [int(line.split("(")[1].split("%")[0]) for line in lines] == list(range(10, 101, 10))
+    assert all("steps/s, about" in line and "s left" in line for line in lines)
+
+
+def test_a_terminal_gets_a_bar_with_rate_and_time_left(tmp_path: Path, capsys,
+                                                        monkeypatch) -> None:
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    run_case(CaseSpec("random", 12, seed=1), _short(), tmp_path / "run.h5", progress=True)
+    err = capsys.readouterr().err
+    assert "random_12" in err and f"{SHORT}/{SHORT}" in err and "step/s" in err

@@ -52,31 +52,41 @@ class RunResult:
 
 
 class _Progress:
-    """A bar on a terminal, a log line every 10 % otherwise."""
+    """tqdm's bar (rate, time left) on a terminal; in a job's log one line per 10 % instead."""
 
-    def __init__(self, total: int, label: str, enabled: bool) -> None:
+    def __init__(self, total: int, label: str, enabled: bool, done: int = 0) -> None:
         self.total = total
         self.label = label
         self.enabled = enabled
-        self.tty = enabled and sys.stderr.isatty()
-        self.next_log = 10
         self.start = time.perf_counter()
+        self.first = done
+        self.next_log = 10 * (1 + int(10 * done / total)) if total else 10
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm  # only for a terminal: a job never loads it
+
+            self.bar = tqdm(total=total, initial=done, desc=label, unit="step", leave=True,
+                            dynamic_ncols=True)
 
     def update(self, done: int) -> None:
         if not self.enabled:
             return
-        pct = 100.0 * done / self.total
-        elapsed = time.perf_counter() - self.start
-        if self.tty:
-            bar = "#" * int(pct // 4)
-            sys.stderr.write(f"\r{self.label} [{bar:<25}] {pct:5.1f}% {elapsed:6.1f}s")
+        if self.bar is not None:
+            self.bar.update(done - self.bar.n)
             if done >= self.total:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
+                self.bar.close()
+        elapsed = time.perf_counter() - self.start
+        pct = 100.0 * done / self.total
         while pct >= self.next_log:
-            log.info("%s: %d/%d steps (%d%%) after %.1f s", self.label, done, self.total,
-                     self.next_log, elapsed)
+            rate = (done - self.first) / elapsed if elapsed > 0 else math.nan
+            left = (self.total - done) / rate if rate > 0 else math.nan
+            log.info("%s: %d/%d steps (%d%%) after %.1f s, %.3g steps/s, about %.0f s left",
+                     self.label, done, self.total, self.next_log, elapsed, rate, left)
             self.next_log += 10
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def check_run_options(steps: int, snapshot_every: int, history_every: int, threads: int) -> None:
@@ -135,7 +145,7 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
         done = saved_at = saved.done
         wall_before = saved.wall_seconds
         log.info("%s: resumed from step %d of %d", label, done, steps)
-    bar = _Progress(steps, label, progress)
+    bar = _Progress(steps, label, progress, done)
     code, bad = FAIL_NONE, -1
     t0 = time.perf_counter()
     compiled = False
@@ -155,6 +165,7 @@ def simulate(particles: Particles, scheme: ModuleType, params: Any, steps: int |
             checkpoint.save(Saved(done, carried_arrays(state, stepper), hist[:done], snapshots,
                                   wall_before + time.perf_counter() - t0))
             saved_at = done
+    bar.close()
     wall = wall_before + time.perf_counter() - t0
     if code == FAIL_NONE:
         status, message = STATUS_COMPLETE, f"completed {done} steps"

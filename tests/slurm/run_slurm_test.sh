@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # The SLURM profile against a real scheduler: a single-node SLURM (Debian's munge, slurmctld,
-# slurmd, slurm-client) on localhost runs two cases of the study through
-# `snakemake --profile profiles/slurm`, a second copy runs the same targets locally, and the
+# slurmd, slurm-client) on localhost runs three cases of the study through
+# `snakemake --profile profiles/slurm`, one of them past its time limit so that it completes on
+# the profile's retry from its checkpoint, a second copy runs the same targets locally, and the
 # run files must agree bit for bit. Installs what it needs (as root), stops every daemon it
 # started and removes its temp dir, also on failure. See tests/slurm/README.md.
 #
-#   bash tests/slurm/run_slurm_test.sh     # as root; 2.5-4 min on 2 cores, apt install included
+#   bash tests/slurm/run_slurm_test.sh     # as root; 6-8 min on 2 cores, apt install included
 #
 # Environment: VENV (default <repo>/.venv), KEEP_TMP=1 keeps the temp dir for inspection,
 # SLURM_TEST_PORT (default 6817; slurmd uses the next port), SLURM_RUN_TIMEOUT and
-# LOCAL_RUN_TIMEOUT (default 420 and 300 s: the two snakemake runs).
+# LOCAL_RUN_TIMEOUT (default 600 and 420 s: the two snakemake runs), LONG_RUN_SECONDS (default
+# 130: the work of the run that outlasts its one-minute limit).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -17,8 +19,8 @@ VENV="${VENV:-$REPO/.venv}"
 PY="$VENV/bin/python"
 SNAKEMAKE="$VENV/bin/snakemake"
 PORT="${SLURM_TEST_PORT:-6817}"
-SLURM_RUN_TIMEOUT="${SLURM_RUN_TIMEOUT:-420}"   # [s] limits of the two snakemake runs
-LOCAL_RUN_TIMEOUT="${LOCAL_RUN_TIMEOUT:-300}"
+SLURM_RUN_TIMEOUT="${SLURM_RUN_TIMEOUT:-600}"   # [s] limits of the two snakemake runs
+LOCAL_RUN_TIMEOUT="${LOCAL_RUN_TIMEOUT:-420}"
 T0=$SECONDS
 
 passed=0
@@ -166,6 +168,8 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core_Memory
 SlurmctldTimeout=30
 SlurmdTimeout=60
+# a job past its time limit gets SIGTERM, then SIGKILL after KillWait (default 30 s)
+KillWait=5
 NodeName=$HOST NodeAddr=127.0.0.1 $NODE_HW RealMemory=$MEM_NODE State=UNKNOWN
 PartitionName=debug Nodes=$HOST Default=YES MaxTime=INFINITE State=UP
 EOF
@@ -203,7 +207,21 @@ log "SLURM up: $(sinfo -h -o '%P %a %D %T %c CPUs %m MB')"
 # 3. two copies of the workflow with a tiny study
 # ---------------------------------------------------------------------------------------------
 TARGETS=(results/runs/paper/regular_8/run.h5 results/runs/paper/random_8/run.h5
-         results/runs/paper/regular_8/fields.h5 results/runs/paper/random_8/fields.h5)
+         results/runs/paper/regular_8/fields.h5 results/runs/paper/random_8/fields.h5
+         results/runs/tvf/random_30/run.h5)
+# The tvf random 30^2 run is made to outlast its one-minute SLURM time limit (about
+# LONG_RUN_SECONDS of work): killed at the limit, it must finish on the profile's retry (two
+# minutes) from its checkpoint, with the bits of the local, unbroken run.
+LONG_RUN_SECONDS="${LONG_RUN_SECONDS:-130}"
+N_JOBS=10          # sbatch submissions: 7 + the long run's initial layout + its two attempts
+N_COMPLETED=9      # all but the long run's first attempt
+
+# steps of the long run: LONG_RUN_SECONDS of work at this machine's speed (one thread)
+"$VENV/bin/sphcore" run --scheme tvf --distribution random --n 30 --steps 3000 --quiet \
+    -o "$TMP/calibrate.h5" >/dev/null 2>&1 || die "the calibration run of tvf random 30^2 failed"
+LONG_STEPS="$("$PY" -c "import h5py, sys; w = h5py.File(sys.argv[1]).attrs['wall_seconds']; print(int(3000 * $LONG_RUN_SECONDS / w))" "$TMP/calibrate.h5")"
+export LONG_STEPS
+log "long run: $LONG_STEPS steps of tvf random 30^2 (about ${LONG_RUN_SECONDS}s here)"
 
 make_copy() {   # make_copy DEST: the workflow, its package and a tiny config.yaml
     local dest="$1"
@@ -211,7 +229,9 @@ make_copy() {   # make_copy DEST: the workflow, its package and a tiny config.ya
     cp -a "$REPO/Snakefile" "$REPO/config.yaml" "$REPO/workflow" "$REPO/profiles" "$REPO/sphcore" "$dest/"
     find "$dest" -name __pycache__ -prune -exec rm -rf {} +
     "$PY" - "$dest/config.yaml" <<'PYEOF'
+import os
 import sys
+
 import yaml
 
 path = sys.argv[1]
@@ -219,8 +239,11 @@ with open(path) as fh:
     cfg = yaml.safe_load(fh)
 tiny = {
     "study": {"schemes": ["paper", "tvf"], "distributions": ["regular", "random"],
-              "resolutions": [8], "seeds": [1]},
-    "numerics": {"snapshots": 2, "paper": {"steps": 60}, "tvf": {"steps": 60}},
+              "resolutions": [8, 30], "seeds": [1]},
+    "numerics": {"snapshots": 2, "paper": {"steps": 60},
+                 "tvf": {"steps": int(os.environ["LONG_STEPS"])}},
+    # one minute per SPH job (two on the retry): the long run hits it
+    "resources": {"runtime_min_per_run": 1},
     "relaxation": {"cases": []},
     "reference": {"n_cells": 8, "grid_n": 21, "line_n": 101},
     "postprocessing": {"grid_n": 10, "dpi": 60},
@@ -288,7 +311,7 @@ grep -q '"your_account"' "$PROFILE" && grep -q '"your_partition"' "$PROFILE" \
     || die "profiles/slurm/config.yaml has no \"your_account\"/\"your_partition\" placeholders"
 sed -i -e "s/\"your_account\"/\"$ACCOUNT\"/" -e "s/\"your_partition\"/\"$PARTITION\"/" "$PROFILE"
 
-log "snakemake --profile profiles/slurm (4 targets, 7 SLURM jobs)"
+log "snakemake --profile profiles/slurm (5 targets, $N_JOBS SLURM jobs, one killed at its time limit)"
 t_slurm=$SECONDS
 (
     cd "$TMP/wf_slurm"
@@ -332,18 +355,29 @@ check() {   # check NAME COMMAND...: one test case
 }
 
 jobs_through_sbatch() {
-    # 7 jobs accepted by slurmctld, all exited 0, all COMPLETED with the profile's account and
-    # partition, one plugin log each
-    local submitted completed logs table n_ok
+    # N_JOBS jobs accepted by slurmctld; N_COMPLETED exited 0 and are COMPLETED with the
+    # profile's account and partition; one (the long run's first attempt) ended in TIMEOUT;
+    # one plugin log each
+    local submitted completed logs table n_ok n_timeout
     submitted="$(grep -c '_slurm_rpc_submit_batch_job: JobId=' "$TMP/log/slurmctld.log" || true)"
     completed="$(grep -cE '_job_complete: JobId=[0-9]+ WEXITSTATUS 0' "$TMP/log/slurmctld.log" || true)"
     logs="$(find "$TMP/wf_slurm/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | wc -l)"
-    table="$(squeue --states=all -h -o '%i|%T|%a|%P|%M|%N' | sort -n)"
+    table="$(squeue --states=all -h -o '%i|%T|%a|%P|%M|%l|%N' | sort -n)"
     n_ok="$(grep -c "|COMPLETED|$ACCOUNT|$PARTITION|" <<<"$table" || true)"
+    n_timeout="$(grep -c "|TIMEOUT|$ACCOUNT|$PARTITION|" <<<"$table" || true)"
     log "     slurmctld: $submitted submitted, $completed exited 0; $logs job logs in .snakemake/slurm_logs"
-    log "     squeue (id|state|account|partition|time|node):"
+    log "     squeue (id|state|account|partition|time|limit|node):"
     sed 's/^/       /' <<<"$table"
-    [ "$submitted" -eq 7 ] && [ "$completed" -eq 7 ] && [ "$logs" -eq 7 ] && [ "$n_ok" -eq 7 ]
+    [ "$submitted" -eq "$N_JOBS" ] && [ "$completed" -eq "$N_COMPLETED" ] \
+        && [ "$logs" -eq "$N_JOBS" ] && [ "$n_ok" -eq "$N_COMPLETED" ] && [ "$n_timeout" -eq 1 ]
+}
+
+long_run_resumed() {
+    # the long run's log: its retry continued from a checkpoint of the killed attempt
+    local line
+    line="$(grep -h 'resumed from step' "$TMP/wf_slurm/logs/simulate/tvf/random_30.log" || true)"
+    log "     logs/simulate/tvf/random_30.log: ${line:-no 'resumed from step' line}"
+    [ -n "$line" ] && [ ! -e "$TMP/wf_slurm/results/runs/tvf/random_30/run.checkpoint.h5" ]
 }
 
 compare_runs() {
@@ -355,15 +389,19 @@ import numpy as np
 
 slurm, local = sys.argv[1], sys.argv[2]
 ok = True
-for case in ("regular_8", "random_8"):
-    path = f"results/runs/paper/{case}/run.h5"
+for case in ("paper/regular_8", "paper/random_8", "tvf/random_30"):
+    path = f"results/runs/{case}/run.h5"
     with h5py.File(f"{slurm}/{path}") as a, h5py.File(f"{local}/{path}") as b:
-        for name in ("final/x", "final/v"):
+        names = []
+        a.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        for name in names:  # every dataset: final state, snapshots, history
             x, y = a[name][()], b[name][()]
             same = x.shape == y.shape and x.dtype == y.dtype and x.tobytes() == y.tobytes()
-            print(f"     {case} {name}: shape {x.shape}, bit-identical: {same}"
-                  + ("" if same else f", max |diff| {np.max(np.abs(x - y)):.3e}"))
+            if name.startswith("final/") or not same:
+                print(f"     {case} {name}: shape {x.shape}, bit-identical: {same}"
+                      + ("" if same else f", max |diff| {np.max(np.abs(x - y)):.3e}"))
             ok = ok and same
+        print(f"     {case}: {len(names)} datasets compared, steps_done {a.attrs['steps_done']}")
 sys.exit(0 if ok else 1)
 PYEOF
 }
@@ -410,7 +448,8 @@ PYEOF
 check "all 7 jobs went through sbatch and exited 0" jobs_through_sbatch
 check "the profile gives every SLURM rule the account and partition" profile_covers_rules
 check "runs and fields exist in both copies" fields_present
-check "final/x and final/v of SLURM and local runs are bit-identical" compare_runs
+check "the long run hit its time limit and its retry resumed from the checkpoint" long_run_resumed
+check "every dataset of the SLURM and local runs is bit-identical" compare_runs
 
 log "total ${SECONDS}s (SLURM run ${t_slurm}s, local run ${t_local}s)"
 echo "slurm: $passed passed, $failed failed"
