@@ -380,3 +380,19 @@ def test_bad_arguments(ref, tmp_path):
     (tmp_path / "junk.h5").write_text("not hdf5")
     with pytest.raises(ValueError, match="rerun the reference step"):
         load_reference(tmp_path / "junk.h5")
+
+
+def test_navier_stokes_reference_of_the_re100_regime_matches_ghia_on_both_centrelines():
+    # the mesh a study's Re = 100 regime solves on (reference.n_cells and grading of
+    # config.yaml: the defaults), against the independent table of Ghia, Ghia & Shin (1982)
+    ns = solve_reference(DEFAULT_N_CELLS, DEFAULT_GRADING, re=100.0)
+    table = pd.read_csv(Path(__file__).resolve().parents[1] / "validation/ghia1982_re100.csv")
+    table = table[(table["coord"] > 0) & (table["coord"] < 1)]  # the wall ends are boundary data
+    u = table[table["line"] == "u_vs_y"]
+    v = table[table["line"] == "v_vs_x"]
+    got_u = ns.velocity(np.column_stack([np.full(len(u), 0.5), u["coord"]]))[:, 0]
+    got_v = ns.velocity(np.column_stack([v["coord"], np.full(len(v), 0.5)]))[:, 1]
+    assert len(u) >= 15 and len(v) >= 15
+    assert np.abs(got_u - u["value"].to_numpy()).max() < 0.01  # U
+    assert np.abs(got_v - v["value"].to_numpy()).max() < 0.01
+    assert ns.residual < 1e-10

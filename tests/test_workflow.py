@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -90,6 +91,30 @@ def test_default_study_plan(tmp_path: Path) -> None:
     sens = planned_jobs(wd, "sensitivity")
     assert sens["simulate_variant"] == 24 and sens["fields_variant"] == 24
     assert "report" not in sens and "animate" not in sens
+
+
+def test_a_two_regime_study_plans_each_regime_below_its_name(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, {"study": {"regimes": [
+        {"reynolds": 1, "t_end": 0.6}, {"name": "re100", "reynolds": 100, "t_end": 10.0}]}})
+    jobs = planned_jobs(wd, "all")
+    # every run, its fields and the per-regime steps twice; one table set, one comparison
+    assert jobs == {"initial": 2 * 36, "relax": 2 * 3, "pack": 2 * 3, "simulate": 2 * 42,
+                    "reference": 2, "fields": 2 * 42, "tables": 1, "figures": 2 * 3,
+                    "headline_figure": 2, "layout_quality": 1, "animate": 2 * 42,
+                    "animation_strip": 2 * 3, "report": 2, "regimes": 1, "all": 1}
+    assert planned_jobs(wd, "results/runs/paper/re100_random_60_relaxed/run.h5") == {
+        "initial": 1, "relax": 1, "simulate": 1}
+    # each regime's reference: Stokes at Re = 1, Navier-Stokes at Re = 100
+    res = snakemake(wd, "-n", "-p", "results/reference/re100/stokes.h5",
+                    "results/reference/re1_t0.6/stokes.h5")
+    assert "re100" in res.stdout and "re1_t0.6" in res.stdout
+    smk = subprocess.run(
+        [sys.executable, "-c", "import json, yaml; from sphcore.study.config import "
+         "validate_config; from sphcore.study.regimes import regimes; c = yaml.safe_load("
+         "open('config.yaml')); validate_config(c, 'workflow/schemas/config.schema.yaml'); "
+         "print(json.dumps([[r.name, r.navier_stokes] for r in regimes(c)]))"],
+        cwd=wd, capture_output=True, text=True, check=True)
+    assert smk.stdout.strip() == '[["re1_t0.6", false], ["re100", true]]'
 
 
 def test_the_largest_cases_are_scheduled_first(tmp_path: Path) -> None:
@@ -253,6 +278,48 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
     deep_update_config(wd, {"postprocessing": {"dpi": 60}, "reference": {"n_cells": 10}})
     jobs = planned_jobs(wd, "all")
     assert jobs.get("reference") == 1 and "simulate" not in jobs
+
+
+def test_a_small_two_regime_study_carries_both_regimes_to_its_tables_and_report(
+        tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, _tiny({
+        "study": {"schemes": ["paper", "tvf"], "on_divergence": "record",
+                  "regimes": [{"reynolds": 1, "t_end": 0.06},
+                              {"reynolds": 100, "t_end": 0.1}]},
+        "relaxation": {"cases": []}, "postprocessing": {"animations": False}}))
+    snakemake(wd, "-j2", "all")
+    names = sorted(["re1_t0.06", "re100_t0.1"])
+    for table in ("metrics", "metrics_over_time", "metrics_summary", "profiles", "claims",
+                  "claim_parts", "claims_over_time"):
+        df = pd.read_csv(wd / f"results/tables/{table}.csv")
+        assert "regime" in df and "reynolds" in df, table
+        if table != "claim_parts":  # no claim has a part below claim_min_n = 40
+            assert sorted(set(df["regime"])) == names, table
+            assert list(df.columns[:3]) == ["scheme", "regime", "reynolds"], table
+    claims = pd.read_csv(wd / "results/tables/claims.csv")
+    assert claims.groupby(["scheme", "regime"]).size().to_dict() == {
+        (s, r): 6 for s in ("paper", "tvf") for r in names}
+    metrics = pd.read_csv(wd / "results/tables/metrics.csv")
+    ends = metrics.groupby("regime")["final_time_s"].max()
+    assert ends["re1_t0.06"] == pytest.approx(0.06, rel=0.05)
+    assert ends["re100_t0.1"] == pytest.approx(0.1, rel=0.05)
+    with h5py.File(wd / "results/runs/paper/re100_t0.1_regular_10/run.h5") as f:
+        params = json.loads(f.attrs["params"])
+        assert params["eta"] == pytest.approx(1e-5) and params["dt"] is None  # from limits
+    with h5py.File(wd / "results/runs/paper/re1_t0.06_regular_10/run.h5") as f:
+        assert json.loads(f.attrs["params"])["dt"] == 2e-5  # the paper's, in its regime
+    regimes = pd.read_csv(wd / "results/tables/regimes.csv")
+    assert sorted(zip(regimes["regime"], regimes["scheme"], strict=True)) == sorted(
+        (r, s) for r in names for s in ("paper", "tvf"))
+    summary = (wd / "results/report/summary.html").read_text()
+    assert "Re = 1 " in summary and "Re = 100 " in summary
+    for name in names:
+        assert (wd / f"results/report/{name}/summary.pdf").stat().st_size > 0
+        assert f"{name}/summary.html" in summary  # linked from the opening page
+        for ref in ("stokes.h5", "summary.json"):
+            assert (wd / f"results/reference/{name}/{ref}").exists()
+    assert "Re = 100" in (wd / "results/report/re100_t0.1/summary.html").read_text()
+    assert planned_jobs(wd, "all") == {}
 
 
 def deep_update_config(wd: Path, changes: dict) -> None:

@@ -4,7 +4,7 @@ steadiness), metrics over time, the seed summary with intervals, and the verdict
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -126,3 +126,36 @@ def build_tables(metrics_paths: Sequence[str | Path], series_paths: Sequence[str
             "metrics_summary": seed_summary(metrics), "claims": claims,
             "claim_parts": parts, "claims_over_time": over_time}
 
+
+
+def build_regime_tables(inputs: dict[str, Sequence[str | Path]],
+                        regime_of: Callable[[str | Path], tuple[str, float]], cfg: PostConfig
+                        ) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
+    """``build_tables`` for each regime of a study of several, stacked in regime order with
+    regime and reynolds columns after the scheme (and the profiles table likewise).
+
+    ``inputs``: the per-case paths ("metrics", "series", "fields", "profiles"), in case order;
+    ``regime_of(path)``: (regime name, Re) of the case a path belongs to. Each regime is a
+    study of its own: its common mask, steadiness, seed summary and claims (docs/
+    postprocessing.md, "Regimes")."""
+    from sphcore.post.tables import read_profiles
+
+    names = list(dict.fromkeys(regime_of(p) for p in inputs["metrics"]))
+    stacked: dict[str, list[pd.DataFrame]] = {}
+    profiles = []
+    for name, reynolds in names:
+        mine = {k: [p for p in paths if regime_of(p)[0] == name] for k, paths in inputs.items()}
+        tables = build_tables(mine["metrics"], mine["series"], mine["fields"], cfg)
+        for key, table in tables.items():
+            stacked.setdefault(key, []).append(_with_regime(table, name, reynolds))
+        profiles.append(_with_regime(read_profiles(mine["profiles"]), name, reynolds))
+    out = {k: pd.concat(v, ignore_index=True) for k, v in stacked.items()}
+    return out, pd.concat(profiles, ignore_index=True)
+
+
+def _with_regime(table: pd.DataFrame, name: str, reynolds: float) -> pd.DataFrame:
+    table = table.copy()
+    at = list(table.columns).index("scheme") + 1 if "scheme" in table else 0
+    table.insert(at, "regime", name)
+    table.insert(at + 1, "reynolds", reynolds)
+    return table

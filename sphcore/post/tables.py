@@ -153,3 +153,14 @@ def read_profiles(paths: Iterable[str | Path]) -> pd.DataFrame:
     df = pd.concat(frames, ignore_index=True)
     df["relaxed"] = df["relaxed"].astype(bool)
     return df
+
+
+def one_regime(table: pd.DataFrame, regime: str | None) -> pd.DataFrame:
+    """The rows of one regime without the regime columns (a study of several regimes; the
+    figures and each regime's report read a table as in a study of one), or ``table`` as it
+    is when it has no regime column or ``regime`` is None."""
+    if regime is None or "regime" not in table:
+        return table
+    mine = table[table["regime"] == regime]
+    return mine.drop(columns=[c for c in ("regime", "reynolds") if c in mine]).reset_index(
+        drop=True)

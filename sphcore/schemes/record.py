@@ -38,3 +38,7 @@ class SchemeRecord:
     module: str
     variants: Mapping[str, Variant] = field(default_factory=dict)
     bias_note: str = ""  # why the lattice's error stops falling, where the scheme knows it
+    # numerics keys whose configured value belongs to the paper's regime (its Reynolds
+    # number): in another regime they are unset, and the scheme resolves them itself (the
+    # paper's fixed dt -> its stability limits; docs/schemes/paper.md)
+    regime_bound: tuple[str, ...] = ()

@@ -18,6 +18,8 @@ if TYPE_CHECKING:
 
 from sphcore.params import CaseSpec
 from sphcore.schemes import SCHEME_NAMES, params_from_dict
+from sphcore.study.regimes import check_regimes, regimes
+from sphcore.study.regimes import several as several_regimes
 
 
 class ConfigError(ValueError):
@@ -148,6 +150,10 @@ def validate_config(config: dict, schema_path: str | Path) -> dict:
             named = re.match(r"parameter '(\w+)'", str(err))
             where = f"numerics.{scheme}" + (f".{named.group(1)}" if named else "")
             raise ConfigError(f"config key {where}: {err}. {_WHERE}.") from None
+    try:
+        check_regimes(config)
+    except ValueError as err:
+        raise ConfigError(f"{err}. {_WHERE}.") from None
     return config
 
 
@@ -179,32 +185,39 @@ def scheme_params(config: dict, scheme: str) -> Any:
 
 def case_table(config: dict) -> pd.DataFrame:
     """One row per run, indexed by ``{scheme}/{case_id}``: scheme, case_id, distribution, n,
-    seed, start, relaxed, parent (the case id whose layout a relaxed twin starts from).
+    seed, start, relaxed, parent (the case id whose layout a relaxed twin starts from), regime
+    (its name) and reynolds.
 
     Case ids follow ``{distribution}_{n}``, with ``_s{seed}`` for pseudorandom/random when
     several seeds are configured (the regular lattice has no randomness: one run), and
-    ``_relaxed`` / ``_packed`` for the twins listed in relaxation.cases / packing.cases; every
-    scheme of study.schemes runs every case.
+    ``_relaxed`` / ``_packed`` for the twins listed in relaxation.cases / packing.cases, and
+    ``{regime}_`` in front when the study has several regimes; every scheme of study.schemes
+    runs every case in every regime.
     """
     study = config["study"]
     seeds = list(study["seeds"])
     several = len(seeds) > 1
     relax = set(config["relaxation"]["cases"])
     packed = set(config.get("packing", {}).get("cases", []))
+    prefixed = several_regimes(config)
     rows = []
-    for scheme in study["schemes"]:
-        for dist in study["distributions"]:
-            for n in study["resolutions"]:
-                for seed in ([seeds[0]] if dist == "regular" else seeds):
-                    base = f"{dist}_{n}" + (f"_s{seed}" if several and dist != "regular" else "")
-                    common = dict(scheme=scheme, distribution=dist, n=int(n), seed=int(seed))
-                    rows.append(dict(key=f"{scheme}/{base}", case_id=base, **common,
-                                     start="layout", relaxed=False, parent=None))
-                    for start, chosen in (("relaxed", relax), ("packed", packed)):
-                        if f"{dist}_{n}" in chosen:
-                            rows.append(dict(key=f"{scheme}/{base}_{start}",
-                                             case_id=f"{base}_{start}", **common, start=start,
-                                             relaxed=start == "relaxed", parent=base))
+    for regime in regimes(config):
+        ids = dict(regime=regime.name, reynolds=regime.reynolds)
+        for scheme in study["schemes"]:
+            for dist in study["distributions"]:
+                for n in study["resolutions"]:
+                    for seed in ([seeds[0]] if dist == "regular" else seeds):
+                        base = (f"{regime.name}_" if prefixed else "") + f"{dist}_{n}" + (
+                            f"_s{seed}" if several and dist != "regular" else "")
+                        common = dict(scheme=scheme, distribution=dist, n=int(n), seed=int(seed))
+                        rows.append(dict(key=f"{scheme}/{base}", case_id=base, **common,
+                                         start="layout", relaxed=False, parent=None, **ids))
+                        for start, chosen in (("relaxed", relax), ("packed", packed)):
+                            if f"{dist}_{n}" in chosen:
+                                rows.append(dict(key=f"{scheme}/{base}_{start}",
+                                                 case_id=f"{base}_{start}", **common,
+                                                 start=start, relaxed=start == "relaxed",
+                                                 parent=base, **ids))
     import pandas as pd  # here, not at module level: the CLI imports this module for its help
 
     return pd.DataFrame(rows).set_index("key", drop=False)

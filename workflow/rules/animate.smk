@@ -36,17 +36,17 @@ rule animate:
 
 rule animation_strip:
     input:
-        runs=lambda w: [run_file(k) for k in keys_of(w.scheme)
+        runs=lambda w: [run_file(k) for k in keys_of(w.scheme, regime_of(w))
                         if CASES.loc[k, "n"] == STRIP_N and not CASES.loc[k, "relaxed"]],
     output:
-        strip="results/figures/{scheme}/particles_strip.png",
+        strip=f"results/figures/{RD}{{scheme}}/particles_strip.png",
     params:
         colour_by=ANIMATION["colour_by"],
         instants=4,
         strip_dpi=120,
         code=ANIMATE_HASH,
     log:
-        "logs/animate/{scheme}/strip.log",
+        f"logs/animate/{RD}{{scheme}}/strip.log",
     conda:
         ENV
     script:

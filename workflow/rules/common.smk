@@ -18,6 +18,7 @@ from sphcore.study.config import (
     scheme_params,
     validate_config,
 )
+from sphcore.study.regimes import regime_params, regimes, several
 
 for _path in workflow.configfiles:  # PyYAML keeps the last of two equal keys: refuse them
     try:
@@ -37,6 +38,13 @@ SCHEMES = list(config["study"]["schemes"])
 ALL_KEYS = list(CASES.index)
 RELAXED_KEYS = [k for k in ALL_KEYS if CASES.loc[k, "relaxed"]]
 CASE_IDS = sorted(set(CASES["case_id"]))
+# Regimes (Re, end time): one is the study as configured, its paths today's; with several, each
+# regime's reference, figures and report go below a folder of its name (RD), case ids start
+# with it, and the tables carry a regime column.
+REGIMES = {r.name: r for r in regimes(config)}
+REGIME_NAMES = list(REGIMES)
+SEVERAL_REGIMES = several(config)
+RD = "{regime}/" if SEVERAL_REGIMES else ""
 # Code versions as params: editing the solver (or the reference module) reruns what it made.
 SOLVER_HASH = source_hash(SOLVER_MODULES)
 REFERENCE_HASH = source_hash(("reference",))
@@ -48,6 +56,7 @@ def _alternation(ids):
 
 wildcard_constraints:
     scheme=_alternation(SCHEMES),
+    regime=_alternation(REGIME_NAMES),
     case=_alternation(CASE_IDS),
     base=_alternation(sorted(set(CASES.loc[CASES["start"] == "layout", "case_id"]))),
     relaxed_case=_alternation(sorted(set(CASES.loc[CASES["start"] == "relaxed", "case_id"]))),
@@ -104,8 +113,38 @@ def relax_file(key):
     return f"{case_dir(key)}/relax.h5"
 
 
-def keys_of(scheme):
-    return [k for k in ALL_KEYS if CASES.loc[k, "scheme"] == scheme]
+def keys_of(scheme, regime=None):
+    """The case keys of a scheme (in one regime, or in all for None)."""
+    return [k for k in ALL_KEYS if CASES.loc[k, "scheme"] == scheme
+            and (regime is None or CASES.loc[k, "regime"] == regime)]
+
+
+def regime_of(wildcards):
+    """The regime a job is about: its {regime} wildcard, or the only one."""
+    return getattr(wildcards, "regime", None) or REGIME_NAMES[0]
+
+
+def regime_path(pattern, regime):
+    """``pattern`` (with RD in it) for one regime."""
+    return pattern.replace("{regime}", regime)
+
+
+def reference_dir(regime):
+    """The folder of a regime's reference: results/reference (one regime) or below it."""
+    return "results/reference" + (f"/{regime}" if SEVERAL_REGIMES else "")
+
+
+def case_key(wildcards):
+    """The case-table key of a job about one case (any of the case wildcards)."""
+    for name in ("case", "base", "relaxed_case", "packed_case"):
+        if hasattr(wildcards, name):
+            return f"{wildcards.scheme}/{getattr(wildcards, name)}"
+    raise ValueError(f"no case wildcard in {dict(wildcards)}")
+
+
+def get_case_reference(wildcards):
+    """The reference file of a case's regime."""
+    return f"{reference_dir(CASES.loc[case_key(wildcards), 'regime'])}/stokes.h5"
 
 
 def packed_file(key):
@@ -143,8 +182,10 @@ def get_case_params(wildcards, name="case"):
 
 
 def get_scheme_json(wildcards):
-    """The scheme's parameters as canonical JSON (sorted keys): a params value."""
-    return scheme_params(config, wildcards.scheme).to_json()
+    """The scheme's parameters in the case's regime as canonical JSON (sorted keys): a params
+    value (in a study of one regime, the scheme's configured parameters)."""
+    regime = REGIMES[CASES.loc[case_key(wildcards), "regime"]]
+    return regime_params(config, wildcards.scheme, regime).to_json()
 
 
 # The parameters an initial layout depends on: positions, masses, walls, h, e0 (not dt, XSPH, ...)
@@ -162,12 +203,8 @@ HEADLINE_FIGURES = ["fig_schemes", "fig_over_time"]  # results/figures/{name}.pn
 # the software of every rule for --use-conda (by default the active environment runs the jobs)
 ENV = "../envs/sphcore.yaml"
 
-REFERENCE_FILES = [
-    "results/reference/stokes.h5",
-    "results/reference/centreline_u.csv",
-    "results/reference/centreline_v.csv",
-    "results/reference/summary.json",
-]
+REFERENCE_NAMES = ["stokes.h5", "centreline_u.csv", "centreline_v.csv", "summary.json"]
+REFERENCE_FILES = [f"{reference_dir(r)}/{name}" for r in REGIME_NAMES for name in REFERENCE_NAMES]
 
 
 TABLES = [
@@ -184,8 +221,14 @@ TABLES = [
 # particle animations (GIF per run) and their frame strips (PNG per scheme) for the report
 ANIMATIONS = (
     [f"results/animations/{k}.gif" for k in ALL_KEYS]
-    + [f"results/figures/{scheme}/particles_strip.png" for scheme in SCHEMES]
+    + [regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", r)
+       for r in REGIME_NAMES for scheme in SCHEMES]
     if config["postprocessing"]["animations"] else []
+)
+# with several regimes: their comparison (table, figure) and the report that opens on it
+REGIME_OUTPUTS = (
+    ["results/tables/regimes.csv", "results/figures/fig_regimes.png",
+     "results/figures/fig_regimes.pdf"] if SEVERAL_REGIMES else []
 )
 
 
@@ -195,12 +238,17 @@ def get_final_targets():
         [run_file(k) for k in ALL_KEYS]
         + REFERENCE_FILES
         + TABLES
-        + [f"results/figures/{scheme}/{fig}.{ext}" for scheme in SCHEMES for fig in FIGURES
-           for ext in ("png", "pdf")]
-        + [f"results/figures/{fig}.{ext}" for fig in HEADLINE_FIGURES for ext in ("png", "pdf")]
+        + [regime_path(f"results/figures/{RD}{scheme}/{fig}.{ext}", r) for r in REGIME_NAMES
+           for scheme in SCHEMES for fig in FIGURES for ext in ("png", "pdf")]
+        + [regime_path(f"results/figures/{RD}{fig}.{ext}", r) for r in REGIME_NAMES
+           for fig in HEADLINE_FIGURES for ext in ("png", "pdf")]
         + ["results/tables/layout_quality.csv", "results/figures/fig_layout_quality.png"]
         + ANIMATIONS
-        + ["results/report/summary.html", "results/report/summary.pdf"]
+        + [regime_path(f"results/report/{RD}summary.{ext}", r) for r in REGIME_NAMES
+           for ext in ("html", "pdf")]
+        + REGIME_OUTPUTS
+        + (["results/report/summary.html", "results/report/summary.pdf"]
+           if SEVERAL_REGIMES else [])
     )
 
 

@@ -17,7 +17,7 @@ localrules:
 rule fields:
     input:
         run="results/runs/{scheme}/{case}/run.h5",
-        reference="results/reference/stokes.h5",
+        reference=get_case_reference,
     output:
         fields="results/runs/{scheme}/{case}/fields.h5",
         profiles="results/runs/{scheme}/{case}/profiles.csv",
@@ -57,6 +57,11 @@ rule tables:
         metrics_over_time="results/tables/metrics_over_time.csv",
     params:
         post=canonical(config_subset(POST, CLAIM_KEYS)),
+        # several regimes: each case's regime and Re (tables and claims per regime)
+        regimes=(
+            {case_dir(k): [CASES.loc[k, "regime"], float(CASES.loc[k, "reynolds"])]
+             for k in ALL_KEYS} if SEVERAL_REGIMES else None
+        ),
         code=ANALYSIS_HASH,
     priority: PRIORITY_CLOSING
     log:
@@ -69,16 +74,17 @@ rule tables:
 
 rule figures:
     input:
-        fields=lambda w: [f"{case_dir(k)}/fields.h5" for k in keys_of(w.scheme)],
+        fields=lambda w: [f"{case_dir(k)}/fields.h5" for k in keys_of(w.scheme, regime_of(w))],
         metrics="results/tables/metrics.csv",
         profiles="results/tables/profiles.csv",
-        reference="results/reference/stokes.h5",
-        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS if k.startswith(f"{w.scheme}/")],
+        reference=lambda w: f"{reference_dir(regime_of(w))}/stokes.h5",
+        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS
+                         if k in keys_of(w.scheme, regime_of(w))],
     output:
-        **{f"{fig}_png": report(f"results/figures/{{scheme}}/{fig}.png",
+        **{f"{fig}_png": report(f"results/figures/{RD}{{scheme}}/{fig}.png",
                                 caption=f"{CAPTIONS_DIR}/{fig}.rst", category="Figures",
                                 subcategory="{scheme}") for fig in FIGURES},
-        **{f"{fig}_pdf": f"results/figures/{{scheme}}/{fig}.pdf" for fig in FIGURES},
+        **{f"{fig}_pdf": f"results/figures/{RD}{{scheme}}/{fig}.pdf" for fig in FIGURES},
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),
         distributions=config["study"]["distributions"],
@@ -86,7 +92,7 @@ rule figures:
         code=FIGURES_HASH,
     priority: PRIORITY_CLOSING
     log:
-        "logs/figures/{scheme}.log",
+        f"logs/figures/{RD}{{scheme}}.log",
     conda:
         ENV
     script:
@@ -98,15 +104,16 @@ rule headline_figure:
         metrics="results/tables/metrics.csv",
         series="results/tables/metrics_over_time.csv",
     output:
-        **{f"{fig}_png": report(f"results/figures/{fig}.png", caption=f"{CAPTIONS_DIR}/{fig}.rst",
-                                category="Figures") for fig in HEADLINE_FIGURES},
-        **{f"{fig}_pdf": f"results/figures/{fig}.pdf" for fig in HEADLINE_FIGURES},
+        **{f"{fig}_png": report(f"results/figures/{RD}{fig}.png",
+                                caption=f"{CAPTIONS_DIR}/{fig}.rst", category="Figures")
+           for fig in HEADLINE_FIGURES},
+        **{f"{fig}_pdf": f"results/figures/{RD}{fig}.pdf" for fig in HEADLINE_FIGURES},
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS + ("spin_up_s",))),
         code=FIGURES_HASH,
     priority: PRIORITY_HEADLINE
     log:
-        "logs/figures/headline.log",
+        f"logs/figures/{RD}headline.log",
     conda:
         ENV
     script:

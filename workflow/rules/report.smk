@@ -10,12 +10,16 @@ REPORT_SUMMARY = (
 # The HTML shows the three layouts at 60^2 (or the finest n when 60 is not studied) of each
 # scheme as animations (first seed), the PDF the frame strip of the same runs.
 REPORT_STRIP_N = 60 if 60 in config["study"]["resolutions"] else max(config["study"]["resolutions"])
-REPORT_ANIMATIONS = (
-    [f"results/animations/{k}.gif" for k in ALL_KEYS
-     if CASES.loc[k, "n"] == REPORT_STRIP_N and CASES.loc[k, "start"] == "layout"
-     and CASES.loc[k, "seed"] == config["study"]["seeds"][0]]
-    if config["postprocessing"]["animations"] else []
-)
+def report_animations(wildcards):
+    return (
+        [f"results/animations/{k}.gif" for k in ALL_KEYS
+         if CASES.loc[k, "n"] == REPORT_STRIP_N and CASES.loc[k, "start"] == "layout"
+         and CASES.loc[k, "seed"] == config["study"]["seeds"][0]
+         and CASES.loc[k, "regime"] == regime_of(wildcards)]
+        if config["postprocessing"]["animations"] else []
+    )
+
+
 # the nearest-neighbour figure of the initial layouts, where the workflow makes it
 REPORT_LAYOUT_QUALITY = (
     ["results/figures/fig_layout_quality.png"]
@@ -26,10 +30,13 @@ REPORT_LAYOUT_QUALITY = (
 REPORT_SENSITIVITY = [p for p in ("results/sensitivity/sensitivity.csv",
                                   "results/sensitivity/fig_sensitivity.png")
                       if Path(p).exists()]
-REPORT_STRIPS = (
-    [f"results/figures/{scheme}/particles_strip.png" for scheme in SCHEMES]
-    if config["postprocessing"]["animations"] else []
-)
+def report_strips(wildcards):
+    return (
+        [regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", regime_of(wildcards))
+         for scheme in SCHEMES]
+        if config["postprocessing"]["animations"] else []
+    )
+
 
 
 localrules:
@@ -43,27 +50,67 @@ rule report:
         claim_parts="results/tables/claim_parts.csv",
         series="results/tables/metrics_over_time.csv",
         summary=REPORT_SUMMARY,
-        figures=expand("results/figures/{scheme}/{fig}.png", scheme=SCHEMES, fig=FIGURES),
-        headline=expand("results/figures/{fig}.png", fig=HEADLINE_FIGURES),
-        strips=REPORT_STRIPS,
-        animations=REPORT_ANIMATIONS,
+        figures=lambda w: [regime_path(f"results/figures/{RD}{scheme}/{fig}.png", regime_of(w))
+                           for scheme in SCHEMES for fig in FIGURES],
+        headline=lambda w: [regime_path(f"results/figures/{RD}{fig}.png", regime_of(w))
+                            for fig in HEADLINE_FIGURES],
+        strips=report_strips,
+        animations=report_animations,
         layout_quality=REPORT_LAYOUT_QUALITY,
         sensitivity=REPORT_SENSITIVITY,
-        reference="results/reference/summary.json",
-        relax=[relax_file(key) for key in RELAXED_KEYS],
+        reference=lambda w: f"{reference_dir(regime_of(w))}/summary.json",
+        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS
+                         if CASES.loc[k, "regime"] == regime_of(w)],
     output:
-        html="results/report/summary.html",
-        pdf="results/report/summary.pdf",
+        html=f"results/report/{RD}summary.html",
+        pdf=f"results/report/{RD}summary.pdf",
     params:
         # the report block only shapes the report; listed so that changing it reruns this rule
         options=canonical(config.get("report", {})),
+        # several regimes: this report's (its tables are read for it alone)
+        regime=lambda w: (
+            {"name": regime_of(w), "reynolds": REGIMES[regime_of(w)].reynolds,
+             "t_end": REGIMES[regime_of(w)].t_end} if SEVERAL_REGIMES else None
+        ),
         code=source_hash(("present",)),
     priority: PRIORITY_CLOSING
     log:
-        "logs/report.log",
+        f"logs/report/{RD}report.log" if SEVERAL_REGIMES else "logs/report.log",
     # the figures are re-encoded on two threads; the report is the study's last job
     threads: 2
     conda:
         ENV
     script:
         "../scripts/report.py"
+
+
+if SEVERAL_REGIMES:
+
+    localrules:
+        regimes,
+
+    rule regimes:
+        input:
+            claims="results/tables/claims.csv",
+            metrics="results/tables/metrics.csv",
+            series="results/tables/metrics_over_time.csv",
+            reports=[f"results/report/{r}/summary.html" for r in REGIME_NAMES],
+        output:
+            table="results/tables/regimes.csv",
+            png="results/figures/fig_regimes.png",
+            pdf="results/figures/fig_regimes.pdf",
+            html="results/report/summary.html",
+            report_pdf="results/report/summary.pdf",
+        params:
+            title=config.get("report", {}).get("title", ""),
+            length=config["physics"]["length"],
+            lid_speed=config["physics"]["lid_speed"],
+            dpi=config["postprocessing"]["dpi"],
+            code=source_hash(("post/regimes", "present")),
+        priority: PRIORITY_CLOSING
+        log:
+            "logs/report/regimes.log",
+        conda:
+            ENV
+        script:
+            "../scripts/regimes.py"

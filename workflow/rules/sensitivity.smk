@@ -3,9 +3,11 @@
 # Runs start from the main study's initial layouts and write below results/sensitivity/.
 
 SENS = config["sensitivity"]
+# the variants change the configured study's numerics: a study of several regimes has none
 SENS_KEYS = [f"{v}/{scheme}/{d}_{n}" for v, by_scheme in SENSITIVITY_VARIANTS.items()
              if v in SENS["variants"] for scheme in by_scheme if scheme in SCHEMES
-             for d in SENS["distributions"] for n in SENS["resolutions"]]
+             for d in SENS["distributions"] for n in SENS["resolutions"]
+             if not SEVERAL_REGIMES]
 
 
 wildcard_constraints:

@@ -60,6 +60,32 @@ properties:
         uniqueItems: true
         items: {type: string, enum: [paper, tvf, delta]}
         default: [paper, tvf, delta]
+      regimes:
+        description: >
+          flow regimes the study runs, each a Reynolds number Re = rho0 U L / eta (null: the
+          physics block's; the viscosity follows from it) and an end time t_end [s] (null: each
+          scheme's configured end), optionally a name (default re{Re}[_t{t_end}]) and numerics
+          per scheme that replace numerics.<scheme> in this regime. One regime: the study as
+          configured; several: case ids and paths carry the regime's name, every table a
+          regime column. Outside the physics block's Re, paper's dt comes from its limits.
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            name: {description: "the regime's name in case ids and paths", type: string, pattern: "^[A-Za-z][A-Za-z0-9.-]*(_[A-Za-z0-9.-]+)*$"}
+            reynolds: {description: "Re = rho0 U L / eta (null: the physics block's)", oneOf: [{type: "null"}, {$ref: "#/definitions/positive_number"}]}
+            t_end: {description: "end time of every run [s] (null: each scheme's configured steps or t_end)", oneOf: [{type: "null"}, {$ref: "#/definitions/positive_number"}]}
+            numerics:
+              description: "numerics.<scheme> keys replaced in this regime"
+              type: object
+              additionalProperties: false
+              properties:
+                paper: {type: object}
+                tvf: {type: object}
+                delta: {type: object}
+        default: [{}]
       on_divergence:
         description: >
           a diverged run stops the workflow (fail; its last state kept as run.diverged.h5) or is
@@ -137,7 +163,7 @@ properties:
       threads_per_run: {description: "Numba threads per SPH run, relaxation and packing", type: integer, minimum: 1, default: 1}
       mem_mb_per_run: {description: "memory per SPH job [MB]", type: integer, minimum: 100, default: 1000}
       runtime_min_per_run: {description: "wall time per SPH job [min]", type: integer, minimum: 1, default: 30}
-      checkpoint_every: {description: "steps (packing: iterations) between an SPH job's checkpoints; a killed job resumes from the last with the same bits", type: integer, minimum: 1, default: 1000}
+      checkpoint_every: {description: "steps (packing: iterations) between an SPH job's checkpoints; a killed job resumes from the last with the same bits", type: integer, minimum: 1, default: 2000}
   relaxation:
     type: object
     additionalProperties: false

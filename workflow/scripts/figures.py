@@ -15,6 +15,7 @@ from sphcore.post.config import PostConfig  # noqa: E402
 from sphcore.post.fields import read_fields  # noqa: E402
 from sphcore.post.interpolation import reference_grid  # noqa: E402
 from sphcore.post.metrics import history_curve  # noqa: E402
+from sphcore.post.tables import one_regime  # noqa: E402
 from sphcore.present.figures.assemble import save_figure, study_figures  # noqa: E402
 from sphcore.reference import load_reference  # noqa: E402
 from sphcore.runtime.logs import step_logging  # noqa: E402
@@ -25,7 +26,8 @@ with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:
     # a diverged run (study.on_divergence: record) shows its last state, not a flow: leave it out
     cases = [c for c in (read_fields(p) for p in sm.input.fields)
              if c.meta.get("status") == "complete" and c.meta.get("start") != "packed"]
-    metrics = pd.read_csv(sm.input.metrics)
+    regime = getattr(sm.wildcards, "regime", None)  # a study of several regimes: this one's
+    metrics = one_regime(pd.read_csv(sm.input.metrics), regime)
     # the paper's figures show its cases and the relaxed twin; packed starts have their own
     metrics = metrics[(metrics["scheme"] == sm.wildcards.scheme)
                       & (metrics.get("start", "layout") != "packed")]
@@ -33,7 +35,7 @@ with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:
     for case in sorted(set(metrics["case_id"]) - done):
         log.warning("%s did not complete: left out of the figures", case)
     metrics = metrics[metrics["case_id"].isin(done)]
-    profiles = pd.read_csv(sm.input.profiles)
+    profiles = one_regime(pd.read_csv(sm.input.profiles), regime)
     profiles = profiles[(profiles["scheme"] == sm.wildcards.scheme)
                         & profiles["case_id"].isin(done)]
     ref = load_reference(sm.input.reference)

@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
+from sphcore.post.tables import one_regime  # noqa: E402
 from sphcore.present.figures.assemble import save_figure  # noqa: E402
 from sphcore.present.figures.extra import fig_over_time, fig_schemes  # noqa: E402
 from sphcore.runtime.logs import step_logging  # noqa: E402
@@ -17,8 +18,9 @@ sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "headline figures"):
     post = dict(sm.params.post)
     dpi = post.get("dpi", 200)
-    figures = {"fig_schemes": fig_schemes(pd.read_csv(sm.input.metrics)),
-               "fig_over_time": fig_over_time(pd.read_csv(sm.input.series),
+    regime = getattr(sm.wildcards, "regime", None)  # a study of several regimes: this one's
+    figures = {"fig_schemes": fig_schemes(one_regime(pd.read_csv(sm.input.metrics), regime)),
+               "fig_over_time": fig_over_time(one_regime(pd.read_csv(sm.input.series), regime),
                                               spin_up_s=post.get("spin_up_s", 0.05))}
     for name, fig in figures.items():
         save_figure(fig, [sm.output[f"{name}_png"], sm.output[f"{name}_pdf"]], dpi=dpi)

@@ -1,13 +1,47 @@
-"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.present.report.render."""
+"""Rule ``report``: render the summary report (HTML and PDF) with sphcore.present.report.render.
+In a study of several regimes, one report per regime: its tables are read for it alone."""
 
 import logging
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
 from sphcore.present.report.render import render_report
+
+TABLE_INPUTS = ("metrics", "claims", "claim_parts", "series", "summary")
+
+
+def _one_regime_tables(smk: Any, folder: Path) -> dict[str, str | None]:
+    """The report's tables for this job's regime alone, written to ``folder``; the tables
+    themselves when the study has one regime."""
+    import pandas as pd
+
+    from sphcore.post.tables import one_regime
+
+    regime = smk.params.regime
+    out = {name: _first(smk, name) for name in TABLE_INPUTS}
+    if regime is None:
+        return out
+    for name, path in out.items():
+        if path is not None:
+            out[name] = str(folder / Path(path).name)
+            one_regime(pd.read_csv(path), regime["name"]).to_csv(out[name], index=False)
+    return out
+
+
+def _config(smk: Any) -> dict[str, Any]:
+    """The configuration the report shows; with several regimes its title names this one."""
+    config = {k: v for k, v in smk.config.items() if not k.startswith("_")}
+    regime = smk.params.regime
+    if regime is not None:
+        end = "each scheme's end" if regime["t_end"] is None else f"t ≤ {regime['t_end']:g} s"
+        config["report"] = dict(config.get("report", {}))
+        config["report"]["title"] = (f"{config['report'].get('title', '')}: Re = "
+                                     f"{regime['reynolds']:g}, {end}")
+    return config
 
 
 def _paths(value: Any) -> list[str]:
@@ -30,9 +64,11 @@ def main(smk: Any) -> None:
     per_scheme = _paths(smk.input.figures) + _paths(getattr(smk.input, "strips", None))
     sensitivity = _paths(getattr(smk.input, "sensitivity", None))
     try:
+        folder = tempfile.TemporaryDirectory()
+        tables = _one_regime_tables(smk, Path(folder.name))
         context = render_report(
-            smk.input.metrics,
-            smk.input.claims,
+            tables["metrics"],
+            tables["claims"],
             {f"{Path(p).parent.name}/{Path(p).stem}": p for p in per_scheme}
             | {Path(p).stem: p for p in _paths(smk.input.headline)
                + _paths(getattr(smk.input, "layout_quality", None))
@@ -40,10 +76,10 @@ def main(smk: Any) -> None:
             smk.input.reference,
             smk.output.html,
             smk.output.pdf,
-            config={k: v for k, v in smk.config.items() if not k.startswith("_")},
-            metrics_summary=_first(smk, "summary"),
-            claim_parts=_first(smk, "claim_parts"),
-            metrics_over_time=_first(smk, "series"),
+            config=_config(smk),
+            metrics_summary=tables["summary"],
+            claim_parts=tables["claim_parts"],
+            metrics_over_time=tables["series"],
             animations=_paths(getattr(smk.input, "animations", None)),
             relax_files=_paths(smk.input.relax),
             config_files=smk.config.get("_config_files", []),

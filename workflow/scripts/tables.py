@@ -1,21 +1,33 @@
 """Rule tables: every case's metrics (a scheme column), the metrics over time, the seed
 summary with intervals, and the paper's claims decided per scheme (results/tables/*.csv;
-docs/postprocessing.md defines every column)."""
+docs/postprocessing.md defines every column). With several regimes, every table is built per
+regime (its own common mask, steadiness and claims) and carries regime and reynolds columns."""
+
+from pathlib import Path
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
 from sphcore.post.config import PostConfig
-from sphcore.post.study_tables import build_tables
+from sphcore.post.study_tables import build_regime_tables, build_tables
 from sphcore.post.tables import read_profiles, write_csv
 from sphcore.runtime.logs import step_logging
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "tables") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
-    tables = build_tables(sm.input.metrics, sm.input.series, sm.input.fields, config)
+    inputs = {name: list(getattr(sm.input, name)) for name in ("metrics", "series", "fields",
+                                                              "profiles")}
+    if sm.params.regimes is None:
+        tables = build_tables(inputs["metrics"], inputs["series"], inputs["fields"], config)
+        profiles = read_profiles(inputs["profiles"])
+    else:
+        regime_of = {case: tuple(v) for case, v in dict(sm.params.regimes).items()}
+        tables, profiles = build_regime_tables(
+            inputs, lambda path: regime_of[str(Path(path).parent)], config)
     for name, table in tables.items():
         write_csv(table, sm.output[name] if name != "metrics_summary" else sm.output.summary)
-    write_csv(read_profiles(sm.input.profiles), sm.output.profiles)
+    write_csv(profiles, sm.output.profiles)
     for row in tables["claims"].itertuples():
-        log.info("%s claim %d: %s -> %s (%s; %s)", row.scheme, row.claim_id, row.claim,
-                 row.verdict, row.holds_at, row.by_measure)
+        log.info("%s%s claim %d: %s -> %s (%s; %s)", row.scheme,
+                 f" {row.regime}" if "regime" in tables["claims"] else "", row.claim_id,
+                 row.claim, row.verdict, row.holds_at, row.by_measure)

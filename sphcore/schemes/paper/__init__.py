@@ -23,4 +23,5 @@ SCHEME = SchemeRecord(
     bias_note="A bias that does not fall with n is the solver's, not the layout's: under the "
               "paper's solver the XSPH smoothing added once per step, the frozen density and "
               "the wall force set it, and the layout only adds noise on top.",
+    regime_bound=("dt",),
 )

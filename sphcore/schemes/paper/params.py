@@ -18,7 +18,7 @@ class PaperParams(RunParams):
     rho0: float = 1000.0  # reference density [kg/m^3]
     eta: float = 1e-3  # dynamic viscosity [Pa s]
     sound_speed: float = 0.01  # c in p = c^2 rho [m/s]
-    dt: float = 2e-5  # time step [s]
+    dt: float | None = 2e-5  # time step [s]; None: the smallest stability limit (another regime)
     steps: int = 7500  # number of time steps
     t_end: float | None = None  # end time [s]; when set, steps = ceil(t_end / dt)
     h_factor: float = 1.0  # smoothing length h = h_factor * spacing
@@ -32,9 +32,10 @@ class PaperParams(RunParams):
     kernel: str = "cubic_spline"
 
     def __post_init__(self) -> None:
-        for name in ("length", "lid_speed", "rho0", "eta", "sound_speed", "dt", "h_factor",
+        for name in ("length", "lid_speed", "rho0", "eta", "sound_speed", "h_factor",
                      "wall_r0_factor"):
             check_number(name, getattr(self, name))
+        check_number("dt", self.dt, optional=True)
         check_number("t_end", self.t_end, optional=True)
         check_number("steps", self.steps, integer=True)
         check_number("e0", self.e0, positive=False)
@@ -58,10 +59,19 @@ class PaperParams(RunParams):
 
     @property
     def run_steps(self) -> int:
-        """Steps of a run: ceil(t_end/dt) when t_end is set, else ``steps``."""
+        """Steps of a run with the set dt: ceil(t_end/dt) when t_end is set, else ``steps``
+        (with dt unset, scheme.resolved_steps knows the resolution's dt)."""
+        return self.steps_at(self.dt)
+
+    def steps_at(self, dt: float | None) -> int:
+        """Steps of a run at time step ``dt`` [s]: ceil(t_end/dt) when t_end is set, else
+        ``steps``."""
         if self.t_end is None:
             return self.steps
-        return max(1, math.ceil(self.t_end / self.dt - 1e-9))
+        if dt is None:
+            raise ValueError("parameter 'dt' is unset: the steps follow from the resolution's "
+                             "time step (scheme.resolved_steps)")
+        return max(1, math.ceil(self.t_end / dt - 1e-9))
 
 
 def dt_half(base: PaperParams, n: int) -> PaperParams:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sphcore.schemes.auto_step import set_or_smallest
 from sphcore.schemes.paper.params import PaperParams
 from sphcore.solver.particles import Particles
 
@@ -51,13 +52,14 @@ def timestep_limits(params: PaperParams, n: int) -> dict[str, float]:
 
 
 def resolved_dt(params: PaperParams, n: int) -> float:
-    """The time step of a run [s]: the paper's dt is always given."""
-    return params.dt
+    """The time step of a run [s]: the set dt (the paper's 2e-5 s in its regime), else the
+    smallest of the limits at n (another regime; docs/schemes/paper.md)."""
+    return set_or_smallest(params.dt, timestep_limits(params, n))
 
 
 def resolved_steps(params: PaperParams, n: int) -> int:
     """Steps of a run: ceil(t_end/dt) when t_end is set, else params.steps."""
-    return params.run_steps
+    return params.steps_at(resolved_dt(params, n))
 
 
 def constants(state: Particles, params: PaperParams) -> PaperConstants:
@@ -68,7 +70,8 @@ def constants(state: Particles, params: PaperParams) -> PaperConstants:
         int(state.n_fluid), float(state.h), float(params.rho0), float(params.sound_speed),
         float(params.eta), float(params.wall_r0_factor * state.spacing),
         float(params.wall_strength), int(params.wall_p1), int(params.wall_p2),
-        float(params.xsph_eps), float(params.length), float(params.dt))
+        float(params.xsph_eps), float(params.length),
+        float(resolved_dt(params, round(math.sqrt(state.n_fluid)))))
 
 
 def sound_speed(params: PaperParams, n: int) -> float:
@@ -95,7 +98,10 @@ def describe(p: PaperParams, f: Callable[[float], str]) -> list[tuple[str, str]]
         ("XSPH", f"velocity smoothing ε = {f(p.xsph_eps)} added once per step (not "
                  "× dt), so its diffusivity depends on dt."),
         ("Time", f"the book's leapfrog, fixed dt = {f(p.dt)} s, {p.run_steps} steps "
-                 f"(t_end = {f(p.run_steps * p.dt)} s) at every n."),
+                 f"(t_end = {f(p.run_steps * p.dt)} s) at every n." if p.dt is not None else
+                 "the book's leapfrog; outside the paper's regime dt = min(0.125h²/ν, "
+                 f"0.25h/c, 1/ω_wall) at each n, to t_end = {f(p.t_end)} s (a deviation "
+                 "from the paper: docs/schemes/paper.md)."),
     ]
 
 
