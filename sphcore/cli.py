@@ -48,9 +48,31 @@ def _scheme_options() -> dict[str, set[str]]:
             for name, cls in PARAMS_BY_SCHEME.items()}
 
 
+EXIT_CODES = {
+    0: "done",
+    1: "an unexpected error (a bug: the traceback says where)",
+    2: "bad input (an option, a parameter or a file), said in one sentence before any run",
+    3: "the run diverged (its last good state kept as RUN.diverged.h5)",
+    130: "interrupted (Ctrl-C): the checkpoint beside -o stays, continue with --resume",
+}
+BAD_INPUT = 2
+
+
+class _BadInput(SystemExit):
+    """A one-sentence error about the input: exit code 2 (EXIT_CODES)."""
+
+    def __init__(self, message: str) -> None:
+        print(message, file=sys.stderr)
+        super().__init__(BAD_INPUT)
+
+
 def _parser() -> argparse.ArgumentParser:
+    from sphcore import __version__
+
     parser = argparse.ArgumentParser(
-        prog="sphcore", description="Lid-driven cavity SPH runs of the initial-distribution study.")
+        prog="sphcore", description="Lid-driven cavity SPH runs of the initial-distribution study.",
+        epilog="exit codes: " + "; ".join(f"{k} {v}" for k, v in EXIT_CODES.items()))
+    parser.add_argument("--version", action="version", version=f"sphcore {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser(
         "run", help="run one cavity case and write an HDF5 run file",
@@ -138,7 +160,7 @@ def _convert(cls: type, name: str, text: Any) -> Any:
             return int(text)
         return float(text)
     except ValueError:
-        raise SystemExit(f"sphcore: --{name.replace('_', '-')} must be a number"
+        raise _BadInput(f"sphcore: --{name.replace('_', '-')} must be a number"
                          f"{' or auto' if 'None' in kind else ''}, got {text!r}") from None
 
 
@@ -151,11 +173,11 @@ def _scheme_params(args: argparse.Namespace) -> Any:
     values: dict[str, Any] = {}
     if args.config is not None:
         if not args.config.is_file():
-            raise SystemExit(f"sphcore: --config file {args.config} does not exist (or is not "
+            raise _BadInput(f"sphcore: --config file {args.config} does not exist (or is not "
                              "a file)")
         loaded = yaml.safe_load(args.config.read_text()) or {}
         if not isinstance(loaded, dict):
-            raise SystemExit(f"sphcore: --config file {args.config} must hold a mapping")
+            raise _BadInput(f"sphcore: --config file {args.config} must hold a mapping")
         values.update(loaded)
     for name in set().union(*owners.values()):
         given = getattr(args, name)
@@ -163,17 +185,17 @@ def _scheme_params(args: argparse.Namespace) -> Any:
             continue
         if name not in owners[scheme]:
             users = " or ".join(s for s in owners if name in owners[s])
-            raise SystemExit(f"sphcore: --{name.replace('_', '-')} belongs to --scheme {users}; "
+            raise _BadInput(f"sphcore: --{name.replace('_', '-')} belongs to --scheme {users}; "
                              f"the {scheme} scheme does not use it")
         values[name] = given
     if args.t_end is not None and args.steps is not None:
-        raise SystemExit("sphcore: give --t-end or --steps, not both")
+        raise _BadInput("sphcore: give --t-end or --steps, not both")
     values = {k: _convert(cls, k, v) if k in owners[scheme] else v for k, v in values.items()}
     values["scheme"] = scheme
     try:
         return params_from_dict(values)
     except (TypeError, ValueError) as err:
-        raise SystemExit(f"sphcore: {err}") from None
+        raise _BadInput(f"sphcore: {err}") from None
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -186,7 +208,7 @@ def _run(args: argparse.Namespace) -> int:
         case = CaseSpec(args.distribution, args.n, args.seed, args.jitter, args.boundary,
                         start="relaxed" if args.relaxed else "layout")
     except ValueError as err:
-        raise SystemExit(f"sphcore: {err}") from None
+        raise _BadInput(f"sphcore: {err}") from None
     try:
         data = run_case(case, params, args.output, snapshot_every=args.snapshot_every,
                         history_every=args.history_every, threads=args.threads,
@@ -249,7 +271,11 @@ def main(argv: list[str] | None = None) -> int:
     configure()
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    return {"run": _run, "info": _info, "export": _export}[args.command](args)
+    try:
+        return {"run": _run, "info": _info, "export": _export}[args.command](args)
+    except KeyboardInterrupt:
+        print(f"sphcore: {EXIT_CODES[130]}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ ALLOWED = {
     "reference": {"files", "lazy_names"},
     "post": {"files", "lazy_names", "params", "records", "schemes", "solver"},
     "present": {"<root>", "files", "params", "post", "records", "schemes", "sources", "study"},
-    "cli": {"cavity", "files", "params", "records", "runtime", "schemes", "study"},
+    "cli": {"<root>", "cavity", "files", "params", "records", "runtime", "schemes", "study"},
 }
 MODULES = sorted(PACKAGE.rglob("*.py"))
 SCHEMES_DIR = PACKAGE / "schemes"

@@ -114,3 +114,31 @@ def test_an_unwritable_output_fails_before_the_first_step(tmp_path) -> None:
     blocked.write_text("")
     res = _cli("run", "--n", "10", "--steps", "100000", "-o", str(blocked / "sub" / "r.h5"))
     assert res.returncode == 2 and "cannot be written" in res.stderr
+
+
+def test_version_and_exit_codes_are_stated(capsys) -> None:
+    import pytest
+
+    from sphcore import __version__
+    from sphcore.cli import EXIT_CODES
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"sphcore {__version__}"
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for code, meaning in EXIT_CODES.items():
+        assert f"{code} {' '.join(meaning.split())}" in text
+
+
+def test_bad_input_exits_2_and_a_divergence_3(tmp_path) -> None:
+    def run(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "sphcore.cli", "run", "--n", "10",
+                               "--quiet", *args], capture_output=True, text=True)
+
+    res = run("--t-end", "0.1", "--steps", "5", "-o", str(tmp_path / "a.h5"))
+    assert res.returncode == 2 and "not both" in res.stderr
+    res = run("--dt", "0.05", "--steps", "50", "-o", str(tmp_path / "b.h5"))
+    assert res.returncode == 3 and "diverged" in res.stderr
+    assert (tmp_path / "b.diverged.h5").exists() and not (tmp_path / "b.h5").exists()

@@ -149,3 +149,19 @@ def test_truncated_file_is_an_error_naming_the_file(tmp_path: Path) -> None:
     junk.write_bytes(b"\x00" * 4096)
     with pytest.raises(DamagedFile, match=str(junk)):
         read_run(junk)
+
+
+def test_a_run_file_records_the_library_versions_and_the_cpu(tmp_path) -> None:
+    from importlib.metadata import version
+
+    from sphcore.cavity.case import write_initial
+    from sphcore.files.runs import read_run
+    from sphcore.params import CaseSpec
+    from sphcore.schemes.paper.params import PaperParams
+
+    write_initial(CaseSpec("regular", 6), PaperParams(), tmp_path / "i.h5")
+    attrs = read_run(tmp_path / "i.h5").attrs
+    for name in ("numpy", "numba", "h5py"):
+        assert attrs[f"{name}_version"] == version(name)
+    assert attrs["python_version"].startswith("3.11")
+    assert attrs["cpu"] and attrs["cpu"] != "unknown"

@@ -107,3 +107,4 @@ def test_a_bad_regime_is_one_sentence_naming_its_key(regime_list, key, words) ->
         config(regime_list, spin_up_s=0.001 if words == "fewer than the" else None)
     text = str(err.value)
     assert f"config key {key}" in text and words in text, text
+

@@ -249,8 +249,19 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
                                       "undecided", "inconclusive", "not evaluable"}
     html = (wd / "results/report/summary.html").read_text()
     assert "tvf" in html and "paper" in html
+    # no path of the machine that ran it: the config file is named relative to the checkout
+    for folder in {str(wd), str(wd.resolve()), str(ROOT)}:
+        assert folder not in html, folder
     # a complete study has nothing left to do
     assert planned_jobs(wd, "all") == {}
+    # Snakemake's own report opens and carries the captions from their one source
+    res = snakemake(wd, "--report", "smk_report.html")
+    assert "Undefined substitution" not in res.stderr and "ERROR/" not in res.stderr
+    text = (wd / "smk_report.html").read_text()
+    caption_dir = ROOT / "sphcore/present/captions"
+    for name in ("fig1_initial", "fig_schemes"):
+        first = " ".join((caption_dir / f"{name}.rst").read_text().split()[:6])
+        assert first in " ".join(text.split()), name
 
     # a paper parameter reruns the paper runs and what depends on them, not tvf, not the
     # reference, not the layouts
@@ -320,6 +331,17 @@ def test_a_small_two_regime_study_carries_both_regimes_to_its_tables_and_report(
             assert (wd / f"results/reference/{name}/{ref}").exists()
     assert "Re = 100" in (wd / "results/report/re100_t0.1/summary.html").read_text()
     assert planned_jobs(wd, "all") == {}
+
+
+def test_without_pdf_support_the_report_is_the_html_and_says_why(tmp_path: Path) -> None:
+    wd = make_workdir(tmp_path, _tiny({
+        "study": {"schemes": ["paper"], "resolutions": [8]}, "relaxation": {"cases": []},
+        "postprocessing": {"animations": False}}))
+    res = snakemake(wd, "-j2", "all", env={"SPHCORE_PDF": "0"})
+    assert "no PDF report: SPHCORE_PDF=0 asks for the HTML report alone" in res.stderr
+    assert (wd / "results/report/summary.html").stat().st_size > 0
+    assert not (wd / "results/report/summary.pdf").exists()
+    assert "no PDF report" in (wd / "logs/report.log").read_text()
 
 
 def deep_update_config(wd: Path, changes: dict) -> None:

@@ -2,7 +2,8 @@
 
 Layout (all arrays SI, float64; N = fluid particles, W = wall particles):
   /                 attributes: format, case_id, distribution, n, seed, jitter, scheme, dt, steps,
-                    steps_done, params (JSON), sphcore_version, source_hash, wall_seconds,
+                    steps_done, params (JSON), sphcore_version, source_hash, python_version,
+                    numpy_version, numba_version, h5py_version, cpu, wall_seconds,
                     particle_steps_per_second, status ("complete" | "diverged"), message,
                     timestep_limits (JSON, s), created (UTC ISO time), extra attributes
   initial/x, initial/v       (N, 2) m, m/s
@@ -23,6 +24,7 @@ import contextlib
 import datetime as _dt
 import json
 import os
+import platform
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,13 +45,31 @@ class DamagedFile(ValueError):
     """A project file that exists but cannot be read whole (truncated, garbled, not HDF5)."""
 
 
+def cpu_model() -> str:
+    """The CPU's model name (the compiled loops' form depends on it), as Linux reports it."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def provenance() -> dict[str, str]:
-    """Package version, source hashes (all of sphcore, solver only) and creation time."""
+    """Package version, source hashes (all of sphcore, solver only), creation time, the
+    versions of Python and of the libraries that shape the numbers, and the CPU model (read
+    from package metadata: no import of Numba)."""
+    from importlib.metadata import version
+
     return {
         "sphcore_version": __version__,
         "source_hash": source_hash(),
         "solver_hash": source_hash(SOLVER_MODULES),
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "python_version": platform.python_version(),
+        **{f"{name}_version": version(name) for name in ("numpy", "numba", "h5py")},
+        "cpu": cpu_model(),
     }
 
 

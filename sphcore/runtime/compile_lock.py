@@ -5,12 +5,12 @@ at the same moment: two packing jobs of a fresh study, started together by Snake
 one of them with "LLVM ERROR: Symbol not found: allocate_sched". Each process therefore takes
 an exclusive lock on the cache directory around its first call of each compiled entry point
 (the first chunk of a run, a zero-iteration packing call); later calls never wait, and a
-process that finds the cache complete holds the lock for the time it takes to load it.
+process that finds the cache complete holds the lock for the time it takes to load it. The
+lock is filelock's (an OS file lock, released when a killed process's file closes).
 """
 
 from __future__ import annotations
 
-import fcntl
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -27,12 +27,10 @@ def first_compile(entry: str) -> Iterator[None]:
     if entry in _DONE or not cache:
         yield
         return
+    from filelock import FileLock
+
     path = Path(cache) / ".compile.lock"
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-            _DONE.add(entry)
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+    with FileLock(path):
+        yield
+        _DONE.add(entry)

@@ -20,8 +20,12 @@ rule animate:
     input:
         run="results/runs/{scheme}/{case}/run.h5",
     output:
-        gif=report("results/animations/{scheme}/{case}.gif", caption="../report/animation.rst",
-                   category="Animations", subcategory="{scheme}"),
+        gif=report(
+            "results/animations/{scheme}/{case}.gif",
+            caption="../report/animation.rst",
+            category="Animations",
+            subcategory="{scheme}",
+        ),
     params:
         **ANIMATION,
         code=ANIMATE_HASH,
@@ -36,8 +40,11 @@ rule animate:
 
 rule animation_strip:
     input:
-        runs=lambda w: [run_file(k) for k in keys_of(w.scheme, regime_of(w))
-                        if CASES.loc[k, "n"] == STRIP_N and not CASES.loc[k, "relaxed"]],
+        runs=lambda w: [
+            run_file(k)
+            for k in keys_of(w.scheme, regime_of(w))
+            if CASES.loc[k, "n"] == STRIP_N and not CASES.loc[k, "relaxed"]
+        ],
     output:
         strip=f"results/figures/{RD}{{scheme}}/particles_strip.png",
     params:

@@ -2,10 +2,12 @@
 
 import json
 import re
+import sys
 from pathlib import Path
 
 from sphcore.present.names import CAPTION_DIR as CAPTIONS_DIR
 from sphcore.present.names import FIGURE_NAMES
+from sphcore.present.report.pdf_support import pdf_unavailable
 from sphcore.study.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
 from sphcore.study.sensitivity import variant_params
 from sphcore.sources import SOLVER_MODULES, source_hash
@@ -115,8 +117,11 @@ def relax_file(key):
 
 def keys_of(scheme, regime=None):
     """The case keys of a scheme (in one regime, or in all for None)."""
-    return [k for k in ALL_KEYS if CASES.loc[k, "scheme"] == scheme
-            and (regime is None or CASES.loc[k, "regime"] == regime)]
+    return [
+        k
+        for k in ALL_KEYS
+        if CASES.loc[k, "scheme"] == scheme and (regime is None or CASES.loc[k, "regime"] == regime)
+    ]
 
 
 def regime_of(wildcards):
@@ -131,7 +136,7 @@ def regime_path(pattern, regime):
 
 def reference_dir(regime):
     """The folder of a regime's reference: results/reference (one regime) or below it."""
-    return "results/reference" + (f"/{regime}" if SEVERAL_REGIMES else "")
+    return f"results/reference/{regime}" if SEVERAL_REGIMES else "results/reference"
 
 
 def case_key(wildcards):
@@ -171,8 +176,12 @@ def get_case_params(wildcards, name="case"):
     cases."""
     row = CASES.loc[f"{wildcards.scheme}/{getattr(wildcards, name)}"]
     spec = case_spec(config, row)
-    out = {"case_id": spec.case_id, "distribution": spec.distribution, "n": spec.n,
-           "start": spec.start}
+    out = {
+        "case_id": spec.case_id,
+        "distribution": spec.distribution,
+        "n": spec.n,
+        "start": spec.start,
+    }
     if spec.distribution != "regular":
         out["seed"] = spec.seed
     if spec.distribution == "pseudorandom":
@@ -221,15 +230,31 @@ TABLES = [
 # particle animations (GIF per run) and their frame strips (PNG per scheme) for the report
 ANIMATIONS = (
     [f"results/animations/{k}.gif" for k in ALL_KEYS]
-    + [regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", r)
-       for r in REGIME_NAMES for scheme in SCHEMES]
-    if config["postprocessing"]["animations"] else []
+    + [
+        regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", r)
+        for r in REGIME_NAMES
+        for scheme in SCHEMES
+    ]
+    if config["postprocessing"]["animations"]
+    else []
 )
 # with several regimes: their comparison (table, figure) and the report that opens on it
 REGIME_OUTPUTS = (
-    ["results/tables/regimes.csv", "results/figures/fig_regimes.png",
-     "results/figures/fig_regimes.pdf"] if SEVERAL_REGIMES else []
+    [
+        "results/tables/regimes.csv",
+        "results/figures/fig_regimes.png",
+        "results/figures/fig_regimes.pdf",
+    ]
+    if SEVERAL_REGIMES
+    else []
 )
+
+
+# the PDF report needs the system's Pango; without it the report is the HTML alone, said once
+NO_PDF = pdf_unavailable()
+if NO_PDF:
+    print(f"sphcore: no PDF report: {NO_PDF}; the HTML report is made.", file=sys.stderr)
+REPORT_FORMATS = ("html",) if NO_PDF else ("html", "pdf")
 
 
 def get_final_targets():
@@ -238,17 +263,28 @@ def get_final_targets():
         [run_file(k) for k in ALL_KEYS]
         + REFERENCE_FILES
         + TABLES
-        + [regime_path(f"results/figures/{RD}{scheme}/{fig}.{ext}", r) for r in REGIME_NAMES
-           for scheme in SCHEMES for fig in FIGURES for ext in ("png", "pdf")]
-        + [regime_path(f"results/figures/{RD}{fig}.{ext}", r) for r in REGIME_NAMES
-           for fig in HEADLINE_FIGURES for ext in ("png", "pdf")]
+        + [
+            regime_path(f"results/figures/{RD}{scheme}/{fig}.{ext}", r)
+            for r in REGIME_NAMES
+            for scheme in SCHEMES
+            for fig in FIGURES
+            for ext in ("png", "pdf")
+        ]
+        + [
+            regime_path(f"results/figures/{RD}{fig}.{ext}", r)
+            for r in REGIME_NAMES
+            for fig in HEADLINE_FIGURES
+            for ext in ("png", "pdf")
+        ]
         + ["results/tables/layout_quality.csv", "results/figures/fig_layout_quality.png"]
         + ANIMATIONS
-        + [regime_path(f"results/report/{RD}summary.{ext}", r) for r in REGIME_NAMES
-           for ext in ("html", "pdf")]
+        + [
+            regime_path(f"results/report/{RD}summary.{ext}", r)
+            for r in REGIME_NAMES
+            for ext in REPORT_FORMATS
+        ]
         + REGIME_OUTPUTS
-        + (["results/report/summary.html", "results/report/summary.pdf"]
-           if SEVERAL_REGIMES else [])
+        + ([f"results/report/summary.{ext}" for ext in REPORT_FORMATS] if SEVERAL_REGIMES else [])
     )
 
 
@@ -258,8 +294,7 @@ def layout_files():
     out = []
     for k in ALL_KEYS:
         start = CASES.loc[k, "start"]
-        out.append({"layout": initial_file, "relaxed": relax_file,
-                    "packed": packed_file}[start](k))
+        out.append({"layout": initial_file, "relaxed": relax_file, "packed": packed_file}[start](k))
     return out
 
 
@@ -267,3 +302,34 @@ def get_variant_json(wildcards):
     base = scheme_params(config, wildcards.scheme)
     n = int(CASES.loc[f"{wildcards.scheme}/{wildcards.case}", "n"])
     return variant_params(base, wildcards.variant, n).to_json()
+
+
+# the report's animations (HTML) and frame strips (PDF) of one regime: the three layouts at
+# 60^2 (or the finest n when 60 is not studied), first seed
+REPORT_STRIP_N = 60 if 60 in config["study"]["resolutions"] else max(config["study"]["resolutions"])
+
+
+def report_animations(wildcards):
+    return (
+        [
+            f"results/animations/{k}.gif"
+            for k in ALL_KEYS
+            if CASES.loc[k, "n"] == REPORT_STRIP_N
+            and CASES.loc[k, "start"] == "layout"
+            and CASES.loc[k, "seed"] == config["study"]["seeds"][0]
+            and CASES.loc[k, "regime"] == regime_of(wildcards)
+        ]
+        if config["postprocessing"]["animations"]
+        else []
+    )
+
+
+def report_strips(wildcards):
+    return (
+        [
+            regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", regime_of(wildcards))
+            for scheme in SCHEMES
+        ]
+        if config["postprocessing"]["animations"]
+        else []
+    )

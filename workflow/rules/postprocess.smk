@@ -2,6 +2,7 @@
 # Uses CASES, ALL_KEYS, RELAXED_KEYS, case_dir(), keys_of() and relax_file() from common.smk.
 
 from sphcore.post.config import CLAIM_KEYS, FIELDS_KEYS, FIGURE_KEYS, config_subset
+
 # Code versions as params: editing the analysis (or figure) code reruns what it made.
 ANALYSIS_HASH = source_hash(("post", "solver/kernel_arrays"))
 FIGURES_HASH = source_hash(("post", "solver/kernel_arrays", "present/figures", "present/names"))
@@ -44,14 +45,22 @@ rule tables:
         series=[f"{case_dir(k)}/metrics_over_time.csv" for k in ALL_KEYS],
         fields=[f"{case_dir(k)}/fields.h5" for k in ALL_KEYS],
     output:
-        metrics=report("results/tables/metrics.csv", caption="../report/table_metrics.rst",
-                       category="Tables"),
-        summary=report("results/tables/metrics_summary.csv",
-                       caption="../report/table_metrics_summary.rst", category="Tables"),
-        profiles=report("results/tables/profiles.csv", caption="../report/table_profiles.rst",
-                        category="Tables"),
-        claims=report("results/tables/claims.csv", caption="../report/table_claims.rst",
-                      category="Tables"),
+        metrics=report(
+            "results/tables/metrics.csv", caption="../report/table_metrics.rst", category="Tables"
+        ),
+        summary=report(
+            "results/tables/metrics_summary.csv",
+            caption="../report/table_metrics_summary.rst",
+            category="Tables",
+        ),
+        profiles=report(
+            "results/tables/profiles.csv",
+            caption="../report/table_profiles.rst",
+            category="Tables",
+        ),
+        claims=report(
+            "results/tables/claims.csv", caption="../report/table_claims.rst", category="Tables"
+        ),
         claim_parts="results/tables/claim_parts.csv",
         claims_over_time="results/tables/claims_over_time.csv",
         metrics_over_time="results/tables/metrics_over_time.csv",
@@ -59,8 +68,12 @@ rule tables:
         post=canonical(config_subset(POST, CLAIM_KEYS)),
         # several regimes: each case's regime and Re (tables and claims per regime)
         regimes=(
-            {case_dir(k): [CASES.loc[k, "regime"], float(CASES.loc[k, "reynolds"])]
-             for k in ALL_KEYS} if SEVERAL_REGIMES else None
+            {
+                case_dir(k): [CASES.loc[k, "regime"], float(CASES.loc[k, "reynolds"])]
+                for k in ALL_KEYS
+            }
+            if SEVERAL_REGIMES
+            else None
         ),
         code=ANALYSIS_HASH,
     priority: PRIORITY_CLOSING
@@ -78,12 +91,19 @@ rule figures:
         metrics="results/tables/metrics.csv",
         profiles="results/tables/profiles.csv",
         reference=lambda w: f"{reference_dir(regime_of(w))}/stokes.h5",
-        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS
-                         if k in keys_of(w.scheme, regime_of(w))],
+        relax=lambda w: [
+            relax_file(k) for k in RELAXED_KEYS if k in keys_of(w.scheme, regime_of(w))
+        ],
     output:
-        **{f"{fig}_png": report(f"results/figures/{RD}{{scheme}}/{fig}.png",
-                                caption=f"{CAPTIONS_DIR}/{fig}.rst", category="Figures",
-                                subcategory="{scheme}") for fig in FIGURES},
+        **{
+            f"{fig}_png": report(
+                f"results/figures/{RD}{{scheme}}/{fig}.png",
+                caption=f"{CAPTIONS_DIR}/{fig}.rst",
+                category="Figures",
+                subcategory="{scheme}",
+            )
+            for fig in FIGURES
+        },
         **{f"{fig}_pdf": f"results/figures/{RD}{{scheme}}/{fig}.pdf" for fig in FIGURES},
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),
@@ -104,9 +124,14 @@ rule headline_figure:
         metrics="results/tables/metrics.csv",
         series="results/tables/metrics_over_time.csv",
     output:
-        **{f"{fig}_png": report(f"results/figures/{RD}{fig}.png",
-                                caption=f"{CAPTIONS_DIR}/{fig}.rst", category="Figures")
-           for fig in HEADLINE_FIGURES},
+        **{
+            f"{fig}_png": report(
+                f"results/figures/{RD}{fig}.png",
+                caption=f"{CAPTIONS_DIR}/{fig}.rst",
+                category="Figures",
+            )
+            for fig in HEADLINE_FIGURES
+        },
         **{f"{fig}_pdf": f"results/figures/{RD}{fig}.pdf" for fig in HEADLINE_FIGURES},
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS + ("spin_up_s",))),
@@ -124,10 +149,16 @@ rule layout_quality:
     input:
         layouts=layout_files(),
     output:
-        table=report("results/tables/layout_quality.csv",
-                     caption="../report/table_layout_quality.rst", category="Tables"),
-        png=report("results/figures/fig_layout_quality.png",
-                   caption=f"{CAPTIONS_DIR}/fig_layout_quality.rst", category="Figures"),
+        table=report(
+            "results/tables/layout_quality.csv",
+            caption="../report/table_layout_quality.rst",
+            category="Tables",
+        ),
+        png=report(
+            "results/figures/fig_layout_quality.png",
+            caption=f"{CAPTIONS_DIR}/fig_layout_quality.rst",
+            category="Figures",
+        ),
         pdf="results/figures/fig_layout_quality.pdf",
     params:
         post=canonical(config_subset(POST, FIGURE_KEYS)),

@@ -7,36 +7,21 @@
 REPORT_SUMMARY = (
     ["results/tables/metrics_summary.csv"] if len(config["study"].get("seeds", [1])) > 1 else []
 )
-# The HTML shows the three layouts at 60^2 (or the finest n when 60 is not studied) of each
-# scheme as animations (first seed), the PDF the frame strip of the same runs.
-REPORT_STRIP_N = 60 if 60 in config["study"]["resolutions"] else max(config["study"]["resolutions"])
-def report_animations(wildcards):
-    return (
-        [f"results/animations/{k}.gif" for k in ALL_KEYS
-         if CASES.loc[k, "n"] == REPORT_STRIP_N and CASES.loc[k, "start"] == "layout"
-         and CASES.loc[k, "seed"] == config["study"]["seeds"][0]
-         and CASES.loc[k, "regime"] == regime_of(wildcards)]
-        if config["postprocessing"]["animations"] else []
-    )
-
-
+# The HTML shows the three layouts at 60^2 (or the finest n) of each scheme as animations, the
+# PDF their frame strips (report_animations, report_strips in common.smk).
 # the nearest-neighbour figure of the initial layouts, where the workflow makes it
 REPORT_LAYOUT_QUALITY = (
     ["results/figures/fig_layout_quality.png"]
-    if any(r.name == "layout_quality" for r in workflow.rules) else []
+    if any(r.name == "layout_quality" for r in workflow.rules)
+    else []
 )
 # The sensitivity studies are a separate target (`snakemake sensitivity`); once their table
 # exists it is an input here, so the next `all` adds the section and keeps it current.
-REPORT_SENSITIVITY = [p for p in ("results/sensitivity/sensitivity.csv",
-                                  "results/sensitivity/fig_sensitivity.png")
-                      if Path(p).exists()]
-def report_strips(wildcards):
-    return (
-        [regime_path(f"results/figures/{RD}{scheme}/particles_strip.png", regime_of(wildcards))
-         for scheme in SCHEMES]
-        if config["postprocessing"]["animations"] else []
-    )
-
+REPORT_SENSITIVITY = [
+    p
+    for p in ("results/sensitivity/sensitivity.csv", "results/sensitivity/fig_sensitivity.png")
+    if Path(p).exists()
+]
 
 
 localrules:
@@ -50,27 +35,36 @@ rule report:
         claim_parts="results/tables/claim_parts.csv",
         series="results/tables/metrics_over_time.csv",
         summary=REPORT_SUMMARY,
-        figures=lambda w: [regime_path(f"results/figures/{RD}{scheme}/{fig}.png", regime_of(w))
-                           for scheme in SCHEMES for fig in FIGURES],
-        headline=lambda w: [regime_path(f"results/figures/{RD}{fig}.png", regime_of(w))
-                            for fig in HEADLINE_FIGURES],
+        figures=lambda w: [
+            regime_path(f"results/figures/{RD}{scheme}/{fig}.png", regime_of(w))
+            for scheme in SCHEMES
+            for fig in FIGURES
+        ],
+        headline=lambda w: [
+            regime_path(f"results/figures/{RD}{fig}.png", regime_of(w)) for fig in HEADLINE_FIGURES
+        ],
         strips=report_strips,
         animations=report_animations,
         layout_quality=REPORT_LAYOUT_QUALITY,
         sensitivity=REPORT_SENSITIVITY,
         reference=lambda w: f"{reference_dir(regime_of(w))}/summary.json",
-        relax=lambda w: [relax_file(k) for k in RELAXED_KEYS
-                         if CASES.loc[k, "regime"] == regime_of(w)],
+        relax=lambda w: [
+            relax_file(k) for k in RELAXED_KEYS if CASES.loc[k, "regime"] == regime_of(w)
+        ],
     output:
-        html=f"results/report/{RD}summary.html",
-        pdf=f"results/report/{RD}summary.pdf",
+        **{ext: f"results/report/{RD}summary.{ext}" for ext in REPORT_FORMATS},
     params:
         # the report block only shapes the report; listed so that changing it reruns this rule
         options=canonical(config.get("report", {})),
         # several regimes: this report's (its tables are read for it alone)
         regime=lambda w: (
-            {"name": regime_of(w), "reynolds": REGIMES[regime_of(w)].reynolds,
-             "t_end": REGIMES[regime_of(w)].t_end} if SEVERAL_REGIMES else None
+            {
+                "name": regime_of(w),
+                "reynolds": REGIMES[regime_of(w)].reynolds,
+                "t_end": REGIMES[regime_of(w)].t_end,
+            }
+            if SEVERAL_REGIMES
+            else None
         ),
         code=source_hash(("present",)),
     priority: PRIORITY_CLOSING
@@ -96,11 +90,11 @@ if SEVERAL_REGIMES:
             series="results/tables/metrics_over_time.csv",
             reports=[f"results/report/{r}/summary.html" for r in REGIME_NAMES],
         output:
+            **({} if NO_PDF else {"report_pdf": "results/report/summary.pdf"}),
             table="results/tables/regimes.csv",
             png="results/figures/fig_regimes.png",
             pdf="results/figures/fig_regimes.pdf",
             html="results/report/summary.html",
-            report_pdf="results/report/summary.pdf",
         params:
             title=config.get("report", {}).get("title", ""),
             length=config["physics"]["length"],

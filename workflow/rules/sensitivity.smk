@@ -4,10 +4,16 @@
 
 SENS = config["sensitivity"]
 # the variants change the configured study's numerics: a study of several regimes has none
-SENS_KEYS = [f"{v}/{scheme}/{d}_{n}" for v, by_scheme in SENSITIVITY_VARIANTS.items()
-             if v in SENS["variants"] for scheme in by_scheme if scheme in SCHEMES
-             for d in SENS["distributions"] for n in SENS["resolutions"]
-             if not SEVERAL_REGIMES]
+SENS_KEYS = [
+    f"{v}/{scheme}/{d}_{n}"
+    for v, by_scheme in SENSITIVITY_VARIANTS.items()
+    if v in SENS["variants"]
+    for scheme in by_scheme
+    if scheme in SCHEMES
+    for d in SENS["distributions"]
+    for n in SENS["resolutions"]
+    if not SEVERAL_REGIMES
+]
 
 
 wildcard_constraints:
@@ -62,9 +68,13 @@ rule fields_variant:
 rule sensitivity_table:
     input:
         variants=[f"results/sensitivity/{k}/metrics.json" for k in SENS_KEYS],
-        main=[f"{case_dir(k)}/metrics.json" for k in ALL_KEYS
-              if CASES.loc[k, "n"] in SENS["resolutions"] and CASES.loc[k, "start"] == "layout"
-              and CASES.loc[k, "distribution"] in SENS["distributions"]],
+        main=[
+            f"{case_dir(k)}/metrics.json"
+            for k in ALL_KEYS
+            if CASES.loc[k, "n"] in SENS["resolutions"]
+            and CASES.loc[k, "start"] == "layout"
+            and CASES.loc[k, "distribution"] in SENS["distributions"]
+        ],
     output:
         table="results/sensitivity/sensitivity.csv",
         png="results/sensitivity/fig_sensitivity.png",

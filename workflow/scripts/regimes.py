@@ -14,6 +14,7 @@ from sphcore.post.regimes import layout_effect_over_time, regime_table  # noqa: 
 from sphcore.post.tables import write_csv  # noqa: E402
 from sphcore.present.figures.assemble import save_figure  # noqa: E402
 from sphcore.present.figures.regimes import fig_regimes  # noqa: E402
+from sphcore.present.report.pdf_support import pdf_unavailable  # noqa: E402
 from sphcore.present.report.regimes import render_regimes_report  # noqa: E402
 from sphcore.runtime.logs import step_logging  # noqa: E402
 
@@ -26,8 +27,10 @@ with step_logging(sm.log[0], "regimes") as log:
     save_figure(fig_regimes(effect), [sm.output.png, sm.output.pdf], dpi=sm.params.dpi)
     out = Path(sm.output.html)
     links = {Path(p).parent.name: str(Path(p).relative_to(out.parent)) for p in sm.input.reports}
-    render_regimes_report(table, sm.output.png, sm.params.title, links, out,
-                          sm.output.report_pdf)
+    pdf = getattr(sm.output, "report_pdf", None)
+    if pdf is None:
+        log.warning("no PDF of the opening report: %s", pdf_unavailable())
+    render_regimes_report(table, sm.output.png, sm.params.title, links, out, pdf)
     for row in table.itertuples():
         log.info("%s %s: %d of %d claims reproduced", row.regime, row.scheme,
                  row.claims_reproduced, row.claims)

@@ -32,6 +32,16 @@ def _one_regime_tables(smk: Any, folder: Path) -> dict[str, str | None]:
     return out
 
 
+def _pdf(smk: Any, log: logging.Logger) -> str | None:
+    """The PDF to write, or None (and why, in the log) where the workflow asks for none."""
+    pdf = getattr(smk.output, "pdf", None)
+    if pdf is None:
+        from sphcore.present.report.pdf_support import pdf_unavailable
+
+        log.warning("no PDF report: %s; wrote the HTML report alone", pdf_unavailable())
+    return pdf
+
+
 def _config(smk: Any) -> dict[str, Any]:
     """The configuration the report shows; with several regimes its title names this one."""
     config = {k: v for k, v in smk.config.items() if not k.startswith("_")}
@@ -75,7 +85,7 @@ def main(smk: Any) -> None:
                + [p for p in sensitivity if p.endswith(".png")]},
             smk.input.reference,
             smk.output.html,
-            smk.output.pdf,
+            _pdf(smk, log),
             config=_config(smk),
             metrics_summary=tables["summary"],
             claim_parts=tables["claim_parts"],
@@ -90,8 +100,8 @@ def main(smk: Any) -> None:
     except (OSError, ValueError) as exc:
         log.error("report failed: %s", exc)
         sys.exit(f"report: {exc}")
-    log.info("wrote %s and %s (%d notes about missing inputs)", smk.output.html, smk.output.pdf,
-             len(context["notes"]))
+    log.info("wrote %s (%d notes about missing inputs)",
+             " and ".join(str(p) for p in smk.output), len(context["notes"]))
 
 
 if __name__ == "__main__":

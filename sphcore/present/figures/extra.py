@@ -198,7 +198,7 @@ def fig_reference(grid: np.ndarray, u: np.ndarray, v: np.ndarray,
     return fig
 
 
-HEADLINE_METRICS = (("rms_abs_error_over_U", "field error, RMS of |u_SPH - u_ref| / U"),
+HEADLINE_METRICS = (("rms_abs_error_over_U", "field error, RMS of the speed error / U"),
                     ("profile_noise_over_U", "centreline noise / U"))
 
 

@@ -76,8 +76,8 @@ def fig_error_field(fields: Mapping[Key, tuple[np.ndarray, np.ndarray]], kind: s
     a few hot spots, e.g. the 80² lid corners of the paper scheme at 2 U, do not make the
     other panels one colour; values above it show the top colour and the bar an arrow).
     """
-    label = {"abs": r"$|\,|u_{SPH}| - |u_{ref}|\,| / U$",
-             "rel": r"$|\,|u_{SPH}| - |u_{ref}|\,| / |u_{ref}|$"}[kind]
+    label = {"abs": r"speed error $|s_{SPH} - s_{ref}| / U$",
+             "rel": r"relative speed error $|s_{SPH} - s_{ref}| / s_{ref}$"}[kind]
     values = [v[np.isfinite(v)] for _, v in fields.values()]
     allv = np.concatenate(values) if values else np.array([])
     if vmax is None:

@@ -78,6 +78,19 @@ def code_identity(git: Mapping[str, str]) -> str:
     return f"sphcore {__version__}, source hash {source_hash()}"
 
 
+def shown_path(path: PathLike, repo_dir: PathLike | None) -> str:
+    """A file as the report names it: relative to the checkout when inside it, else by its
+    name (an absolute path of the machine that ran the study means nothing to a reader)."""
+    path = Path(path)
+    for base in (repo_dir, PACKAGE_ROOT):
+        if base is not None:
+            try:
+                return path.resolve().relative_to(Path(base).resolve()).as_posix()
+            except ValueError:
+                continue
+    return path.name
+
+
 def provenance_section(config: Mapping[str, Any], config_files: Sequence[PathLike],
                        repo_dir: PathLike | None, annotated: str | None = None,
                        run_attrs: Mapping[str, Mapping[str, Any]] | None = None
@@ -103,7 +116,7 @@ def provenance_section(config: Mapping[str, Any], config_files: Sequence[PathLik
         ["git commit", git["commit"] if git["in_git"] else
          f"{NO_GIT}: the code is identified by the sphcore version and source hash"],
         ["uncommitted changes", git["dirty"] if git["in_git"] else "–"],
-        ["configuration files", ", ".join(str(p) for p in config_files) or
+        ["configuration files", ", ".join(shown_path(p, repo_dir) for p in config_files) or
          "none (the configuration was passed directly)"],
     ] + [[f"machine: {k}", v] for k, v in machine.items()] + [
         [f"package: {k}", v] for k, v in versions.items()]
