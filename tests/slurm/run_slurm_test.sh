@@ -445,7 +445,7 @@ PYEOF
     )
 }
 
-check "all 7 jobs went through sbatch and exited 0" jobs_through_sbatch
+check "all $N_JOBS jobs went through sbatch ($N_COMPLETED completed, one timed out)" jobs_through_sbatch
 check "the profile gives every SLURM rule the account and partition" profile_covers_rules
 check "runs and fields exist in both copies" fields_present
 check "the long run hit its time limit and its retry resumed from the checkpoint" long_run_resumed
