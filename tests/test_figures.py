@@ -212,3 +212,21 @@ def test_study_figures_on_a_partial_grid():
     assert len(panels(figs["fig2_abs_error"])) == 2 * 3
     assert len(panels(figs["fig4_v_horizontal_centreline"])) == 2
     assert "no reference given" in texts(figs["fig_reference"])
+
+
+def test_no_axis_of_the_study_figures_is_labelled_with_a_column_name():
+    # a reader sees words and units on every axis, never a table column such as
+    # rms_abs_error_over_U (the report's own figures and the headline ones)
+    cases = [synthetic_case(d, n) for d in ("regular", "random") for n in (8, 10)]
+    metrics = pd.DataFrame([A.case_metrics(c) for c in cases])
+    profiles = pd.concat([A.profile_frame(c) for c in cases], ignore_index=True)
+    figs = F.study_figures(cases, metrics, profiles, ("regular", "pseudorandom", "random"),
+                           (8, 10), reference=None, relax_curves={})
+    from sphcore.present.figures.extra import fig_schemes
+
+    figs["fig_schemes"] = fig_schemes(metrics.assign(scheme="paper"))
+    columns = set(metrics.columns)
+    for name, fig in figs.items():
+        for ax in fig.axes:
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert label not in columns and "_over_" not in label, (name, label)

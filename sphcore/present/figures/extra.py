@@ -62,10 +62,13 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
     return fig
 
 
+# metric column, panel title, y-axis label in words (dimensionless: divided by U)
 CONVERGENCE_METRICS = (
-    ("rms_abs_error_over_U", "field RMS of e_abs"),
-    ("v_horizontal_rms_error_over_U", "RMS error of v/U on y = L/2"),
-    ("u_vertical_rms_error_over_U", "RMS error of u/U on x = L/2"),
+    ("rms_abs_error_over_U", "field RMS of e_abs", "RMS speed error / U"),
+    ("v_horizontal_rms_error_over_U", "RMS error of v/U on y = L/2",
+     "RMS error of v on the horizontal centreline / U"),
+    ("u_vertical_rms_error_over_U", "RMS error of u/U on x = L/2",
+     "RMS error of u on the vertical centreline / U"),
 )
 
 
@@ -75,7 +78,7 @@ def fig_convergence(metrics: pd.DataFrame,
     of log(error) against log(n) in the legend. ``metrics``: one row per case."""
     fig, axes = _grid_figure(1, len(CONVERGENCE_METRICS), panel=3.0)
     base = metrics[~metrics["relaxed"].astype(bool)] if not metrics.empty else metrics
-    for j, (metric, title) in enumerate(CONVERGENCE_METRICS):
+    for j, (metric, title, axis_label) in enumerate(CONVERGENCE_METRICS):
         ax = axes[0, j]
         drawn = positive = False
         for d in distributions:
@@ -99,7 +102,7 @@ def fig_convergence(metrics: pd.DataFrame,
         ax.set_xticks(ns, [str(n) for n in ns])
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("n (particles per side)")
-        ax.set_ylabel(f"{metric}")
+        ax.set_ylabel(axis_label)
         ax.set_title(title, fontsize=10)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
