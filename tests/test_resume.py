@@ -286,33 +286,34 @@ def test_a_damaged_checkpoint_is_ignored_and_the_run_starts_afresh(
     assert_same_run_file(uninterrupted, out)
 
 
-def test_a_checkpoint_of_other_parameters_is_not_used(tmp_path: Path, uninterrupted: Path,
-                                                      caplog) -> None:
-    out = tmp_path / "run.h5"
+def _other_params(out: Path) -> None:
     _interrupted(out, _short(xsph_eps=0.5))
-    text = _resume(out, caplog)
-    assert "belongs to another run: its params differs" in text
-    assert_same_run_file(uninterrupted, out)
 
 
-def test_a_checkpoint_of_other_solver_sources_is_not_used(tmp_path: Path, uninterrupted: Path,
-                                                          caplog) -> None:
-    out = tmp_path / "run.h5"
+def _other_sources(out: Path) -> None:
     with pytest.MonkeyPatch.context() as mp:  # as if the solver's code had changed since
         mp.setattr(checkpoints, "source_hash", lambda modules=None: "0123456789abcdef")
         _interrupted(out)
-    text = _resume(out, caplog)
-    assert "belongs to another run: its solver_hash differs" in text
-    assert_same_run_file(uninterrupted, out)
 
 
-def test_a_checkpoint_of_a_newer_format_is_not_read(tmp_path: Path, uninterrupted: Path,
-                                                    caplog) -> None:
-    out = tmp_path / "run.h5"
+def _newer_format(out: Path) -> None:
     with h5py.File(_interrupted(out), "r+") as f:
         f.attrs["format"] = "sphcore-checkpoint/2"
+
+
+@pytest.mark.parametrize(("spoil", "sentence"), [
+    pytest.param(_other_params, "belongs to another run: its params differs", id="params"),
+    pytest.param(_other_sources, "belongs to another run: its solver_hash differs",
+                 id="sources"),
+    pytest.param(_newer_format, "was written by a newer sphcore (format "
+                                "'sphcore-checkpoint/2'", id="newer-format"),
+])
+def test_a_checkpoint_of_another_run_or_format_is_not_used(
+        tmp_path: Path, uninterrupted: Path, caplog, spoil, sentence) -> None:
+    out = tmp_path / "run.h5"
+    spoil(out)
     text = _resume(out, caplog)
-    assert "was written by a newer sphcore (format 'sphcore-checkpoint/2'" in text
+    assert sentence in text and "resumed from step" not in text
     assert_same_run_file(uninterrupted, out)
 
 
@@ -331,7 +332,7 @@ def test_without_resume_a_checkpoint_is_replaced_not_used(tmp_path: Path, uninte
 def test_no_space_for_a_checkpoint_keeps_the_previous_one_and_the_run_goes_on(
         tmp_path: Path, uninterrupted: Path, caplog) -> None:
     out = tmp_path / "run.h5"
-    real_put = checkpoints._put
+    real_put = checkpoints.put
     calls = {"saves": 0, "first": 0}
     real_save = checkpoints.CheckpointFile.save
 
@@ -350,7 +351,7 @@ def test_no_space_for_a_checkpoint_keeps_the_previous_one_and_the_run_goes_on(
         real_put(group, name, arr)
 
     with pytest.MonkeyPatch.context() as mp, caplog.at_level(logging.WARNING, "sphcore"):
-        mp.setattr(checkpoints, "_put", full_disk)
+        mp.setattr(checkpoints, "put", full_disk)
         mp.setattr(checkpoints.CheckpointFile, "save", count_saves)
         with pytest.raises(_Interrupted):
             run_case(CaseSpec("random", 12, seed=1), _short(), out, snapshot_every=300,
@@ -372,7 +373,7 @@ def test_a_run_with_a_failing_disk_still_completes(tmp_path: Path, uninterrupted
         raise OSError(errno.ENOSPC, "No space left on device")
 
     with pytest.MonkeyPatch.context() as mp, caplog.at_level(logging.WARNING, "sphcore"):
-        mp.setattr(checkpoints, "_put", full_disk)
+        mp.setattr(checkpoints, "put", full_disk)
         run_case(CaseSpec("random", 12, seed=1), _short(), out, snapshot_every=300,
                  checkpoint_every=200, progress=False)
     assert caplog.text.count("could not write the checkpoint") == 1  # said once, not per save

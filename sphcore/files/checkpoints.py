@@ -3,7 +3,8 @@ so that a killed run continues where it stopped, with the bits of an uninterrupt
 
 A checkpoint lives beside its run file as ``{stem}.checkpoint.h5`` and is removed once the run
 file is written. It is written under a temporary name and renamed, so a kill during a write
-leaves the previous checkpoint whole; every array carries HDF5's fletcher32 checksum.
+leaves the previous checkpoint whole; its arrays carry HDF5's fletcher32 checksum as a run
+file's do (files.runs.put).
 
 Layout: root attributes format, identity (JSON: what the run is), identity_hash, done (steps),
 wall_seconds [s]; arrays/<name> (solver.resume.carried_arrays); history (done, fields) as the
@@ -27,7 +28,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from sphcore.files.runs import atomic_output, remove_stale_temporaries
+from sphcore.files.runs import atomic_output, put, remove_stale_temporaries
 from sphcore.solver.resume import Saved
 from sphcore.sources import SOLVER_MODULES, source_hash
 
@@ -126,14 +127,14 @@ class CheckpointFile:
                 f.attrs["done"] = saved.done
                 f.attrs["wall_seconds"] = saved.wall_seconds
                 for name, arr in saved.arrays.items():
-                    _put(f, f"arrays/{name}", arr)
-                _put(f, "history", saved.history)
+                    put(f, f"arrays/{name}", arr)
+                put(f, "history", saved.history)
                 snaps = f.create_group("snapshots")
                 for step, fields in saved.snapshots:
                     g = snaps.create_group(f"{step:06d}")
                     g.attrs["step"] = step
                     for key, arr in fields.items():
-                        _put(g, key, arr)
+                        put(g, key, arr)
         except OSError as err:
             if not self.failed_write:
                 log.warning("%s: could not write the checkpoint %s (%s); the previous one "
@@ -148,14 +149,6 @@ class CheckpointFile:
 
 class _Unusable(Exception):
     """Why a checkpoint cannot continue this run (the rest of a sentence)."""
-
-
-def _put(group: h5py.Group, name: str, arr: np.ndarray) -> None:
-    arr = np.asarray(arr)
-    if arr.size:  # fletcher32 needs chunks, and an empty array has none
-        group.create_dataset(name, data=arr, fletcher32=True, chunks=True)
-    else:
-        group.create_dataset(name, data=arr)
 
 
 def _datasets(group: h5py.Group, prefix: str = ""):
