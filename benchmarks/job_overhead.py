@@ -9,7 +9,7 @@ Measures (best of ``repeats``, seconds of wall time):
   one step and writing the run file, from the command line (which also reads the config
   schema for its help texts);
 - ``simulate job body``, one step at 80^2 per scheme: the calls of the workflow's simulate
-  script (run_case, then the ParaView sidecar) without Snakemake's preamble, i.e. what a
+  script (run_case, then the ParaView view) without Snakemake's preamble, i.e. what a
   simulate job costs beyond its time stepping; and the same process in phases (best of
   ``repeats`` each, so they need not add up to the total): importing NumPy and h5py,
   importing Numba, sphcore's modules, Numba's type registries at the first dispatch, the

@@ -1,5 +1,5 @@
 """The ``sphcore`` command: ``run`` (one cavity run of any registered scheme), ``info`` (a run
-file's summary) and ``export`` (the ParaView sidecar of a run file). Each scheme's options
+file's summary) and ``export`` (the ParaView view of a run file). Each scheme's options
 and their help come from the registry and the config schema."""
 
 from __future__ import annotations
@@ -135,10 +135,10 @@ def _parser() -> argparse.ArgumentParser:
 
     info = sub.add_parser("info", help="print a run file's attributes and a summary")
     info.add_argument("file", type=Path)
-    export = sub.add_parser("export", help="write the ParaView (XDMF) sidecar of a run file")
+    export = sub.add_parser("export", help="write the ParaView (XDMF) view of a run file")
     export.add_argument("--xdmf", type=Path, required=True, metavar="RUN.h5",
-                        help="run file; writes RUN.xdmf (fluid, every snapshot) and "
-                             "RUN.walls.xdmf beside it, both pointing into RUN.h5")
+                        help="run file; writes RUN.xdmf (fluid and walls, every snapshot) "
+                             "and its companion RUN.xdmf.h5 beside it")
     return parser
 
 
@@ -253,14 +253,14 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from sphcore.files.xdmf import walls_path, write_xdmf
+    from sphcore.files.xdmf import companion_path, write_xdmf
 
     try:
         out = write_xdmf(args.xdmf)
     except (ValueError, FileNotFoundError, OSError) as err:
         print(f"sphcore: {err}", file=sys.stderr)
         return 2
-    print(f"wrote {out} and {walls_path(out)}")
+    print(f"wrote {out} and {companion_path(out)}")
     return 0
 
 

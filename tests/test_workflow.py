@@ -83,7 +83,7 @@ def test_default_study_plan(tmp_path: Path) -> None:
     # per scheme (paper, tvf, delta): 3 layouts x 4 resolutions + random_60_relaxed +
     # random_60_packed, so 42 runs
     assert jobs == {"initial": 3 * 12, "relax": 3, "pack": 3, "simulate": 3 * 14,
-                    "reference": 1, "fields": 42, "tables": 1, "figures": 3,
+                    "paraview": 42, "reference": 1, "fields": 42, "tables": 1, "figures": 3,
                     "headline_figure": 1, "layout_quality": 1, "animate": 42,
                     "animation_strip": 3, "report": 1, "all": 1}
     # the sensitivity study is its own target: 2 paper, 2 tvf and 2 delta variants x 2 layouts
@@ -99,7 +99,8 @@ def test_a_two_regime_study_plans_each_regime_below_its_name(tmp_path: Path) -> 
     jobs = planned_jobs(wd, "all")
     # every run, its fields and the per-regime steps twice; one table set, one comparison
     assert jobs == {"initial": 2 * 36, "relax": 2 * 3, "pack": 2 * 3, "simulate": 2 * 42,
-                    "reference": 2, "fields": 2 * 42, "tables": 1, "figures": 2 * 3,
+                    "paraview": 2 * 42, "reference": 2, "fields": 2 * 42, "tables": 1,
+                    "figures": 2 * 3,
                     "headline_figure": 2, "layout_quality": 1, "animate": 2 * 42,
                     "animation_strip": 2 * 3, "report": 2, "regimes": 1, "all": 1}
     assert planned_jobs(wd, "results/runs/paper/re100_random_60_relaxed/run.h5") == {
@@ -235,6 +236,9 @@ def test_tiny_study_end_to_end(tmp_path: Path) -> None:
             assert (f["initial/x"][()] == g["final/x"][()]).all()
             assert (f["initial/v"][()] == 0).all()
         assert (wd / f"logs/simulate/{scheme}/random_10.log").read_text().count("steps (") >= 5
+        # each run's ParaView view beside it, reading that run file
+        assert "run.h5:/snapshots/" in (run_dir / "run.xdmf").read_text()
+        assert (run_dir / "run.xdmf.h5").stat().st_size > 0
         assert (wd / f"benchmarks/simulate/{scheme}/random_10.tsv").exists()
     for name in ("stokes.h5", "centreline_u.csv", "centreline_v.csv", "summary.json"):
         assert (wd / "results/reference" / name).stat().st_size > 0
@@ -389,8 +393,7 @@ def test_diverged_run_fails_its_job_and_keeps_the_last_state_aside(tmp_path: Pat
     # a later good attempt removes what the failed one left
     deep_update_config(wd, {"numerics": {"paper": {"dt": 2e-5}}})
     snakemake(wd, "-j1", "results/runs/paper/random_8/run.h5")
-    assert sorted(p.name for p in run_dir.iterdir()) == ["initial.h5", "run.h5",
-                                                          "run.walls.xdmf", "run.xdmf"]
+    assert sorted(p.name for p in run_dir.iterdir()) == ["initial.h5", "run.h5"]
 
 
 def test_diverged_run_can_be_recorded_instead(tmp_path: Path) -> None:
@@ -451,6 +454,9 @@ def test_editing_analysis_code_reruns_the_analysis_not_the_runs(tmp_path: Path) 
                     ignore=shutil.ignore_patterns("__pycache__"))
     env = {"PYTHONPATH": str(wd)}
     snakemake(wd, "-j2", "all", env=env)
+    with open(wd / "sphcore/files/xdmf.py", "a") as f:
+        f.write("\n# an edit\n")
+    assert planned_jobs(wd, "all", env=env) == {"paraview": 2, "all": 1}  # the views alone
     with open(wd / "sphcore/post/metrics.py", "a") as f:
         f.write("\n# an edit\n")
     jobs = planned_jobs(wd, "all", env=env)

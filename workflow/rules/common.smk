@@ -107,6 +107,11 @@ def run_file(key):
     return f"{case_dir(key)}/run.h5"
 
 
+def view_file(key):
+    """The run's ParaView view (rule paraview), beside its run file."""
+    return f"{case_dir(key)}/run.xdmf"
+
+
 def initial_file(key):
     return f"{case_dir(key)}/initial.h5"
 
@@ -261,6 +266,7 @@ def get_final_targets():
     """Everything `all` builds: the report pulls in runs, reference, tables and figures."""
     return (
         [run_file(k) for k in ALL_KEYS]
+        + [view_file(k) for k in ALL_KEYS]
         + REFERENCE_FILES
         + TABLES
         + [

@@ -25,8 +25,6 @@ rule simulate_variant:
         "results/runs/{scheme}/{case}/initial.h5",
     output:
         run="results/sensitivity/{variant}/{scheme}/{case}/run.h5",
-        xdmf="results/sensitivity/{variant}/{scheme}/{case}/run.xdmf",
-        walls="results/sensitivity/{variant}/{scheme}/{case}/run.walls.xdmf",
     params:
         case=get_case_params,
         scheme=get_variant_json,

@@ -72,8 +72,6 @@ rule simulate:
         get_start_file,
     output:
         run="results/runs/{scheme}/{case}/run.h5",
-        xdmf="results/runs/{scheme}/{case}/run.xdmf",  # ParaView: the fluid, every snapshot
-        walls="results/runs/{scheme}/{case}/run.walls.xdmf",  # ParaView: the walls
     priority: size_first()
     params:
         case=get_case_params,
@@ -93,3 +91,24 @@ rule simulate:
         ENV
     script:
         "../scripts/simulate.py"
+
+
+# The ParaView view of a run, a job of its own: changing the view's layout reruns no SPH run.
+localrules:
+    paraview,
+
+
+rule paraview:
+    input:
+        "{folder}/run.h5",
+    output:
+        xdmf="{folder}/run.xdmf",  # open this one: fluid and walls at every snapshot
+        heavy="{folder}/run.xdmf.h5",  # its 3-D positions, 3-component vectors and speed
+    params:
+        code=source_hash(("files/xdmf",)),
+    log:
+        "logs/paraview/{folder}.log",
+    conda:
+        ENV
+    script:
+        "../scripts/paraview.py"

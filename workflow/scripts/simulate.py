@@ -1,5 +1,4 @@
-"""Rule simulate: the sheared cavity run of one case (divergence policy: cavity.case.finish)
-and its ParaView sidecars (sphcore.files.xdmf), which point into run.h5.
+"""Rule simulate: the sheared cavity run of one case (divergence policy: cavity.case.finish).
 
 The policy and the checkpoint spacing are read from the config, not params, so switching them
 reruns nothing that already finished. A job always resumes: run again after a kill, it
@@ -11,7 +10,6 @@ import json
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 
 from sphcore.cavity.case import run_case
-from sphcore.files.xdmf import write_xdmf
 from sphcore.runtime.logs import step_logging
 from sphcore.schemes import params_from_dict
 from sphcore.study.config import case_from_params
@@ -23,4 +21,3 @@ with step_logging(sm.log[0], f"simulate {sm.wildcards.scheme}/{sm.wildcards.case
              history_every=sm.params.history_every, threads=sm.threads, initial_file=sm.input[0],
              on_divergence=sm.config["study"]["on_divergence"],
              checkpoint_every=sm.config["resources"]["checkpoint_every"], resume=True)
-    write_xdmf(sm.output.run, sm.output.xdmf)
