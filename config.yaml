@@ -115,6 +115,7 @@ postprocessing:
                            # error measure
   hot_speed: 2.0           # a run ending with a particle faster than this [U] is an artefact
                            # (run health: the claims resting on it are named)
+  noise_floor_margin: 2.0  # a noise within this factor of its fit floor is a bound only
   dpi: 200                 # PNG resolution of the figures
   animations: true         # a GIF of the particles of every run, frame strips for the report
   animation_colour_by: stripes  # animations: bands of initial rows (stripes), row, or speed

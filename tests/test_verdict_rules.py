@@ -801,3 +801,135 @@ class TestWilsonInterval:
         assert iv.value == 0.25 and iv.n == 4
         assert iv.lo == pytest.approx(lo, abs=1e-9) and iv.hi == pytest.approx(hi, abs=1e-9)
         assert math.isnan(Sample(t).divergence("regular", 80).value)
+
+
+# --------------------------------------------------------------------------------------------
+# bounds and untestable parts
+
+
+def with_floor(t: pd.DataFrame, floors: dict) -> pd.DataFrame:
+    """``t`` with a noise-floor column: ``floors`` {(dist, n, relaxed): floor}, others 0.125
+    (far below every noise of 1 or more: not at the floor with margin 2)."""
+    key = zip(t["distribution"], t["n"], t["relaxed"], strict=True)
+    return t.assign(**{verdicts.NOISE_FLOOR: [floors.get(k, 0.125) for k in key]})
+
+
+class TestBoundsAndUntestableParts:
+    """docs/postprocessing.md, "Bounds and untestable parts": a comparison with an artefact
+    group is not testable; a noise within noise_floor_margin (2) times its floor makes a ratio
+    a bound that decides its part only in its own direction; two floor noises decide nothing;
+    a claim with no testable part is not testable."""
+
+    section = "Bounds and untestable parts"
+    rules = (verdicts.testable, Sample.at_floor)
+
+    @staticmethod
+    def noises(noise: dict) -> dict:
+        """noise(d, n) for claim 1 at 40² only (CFG: claim_min_n 40): ``noise`` {d: value}."""
+        return {(d, 40, False): {NOISE: noise[d]} for d in DISTS}
+
+    @pytest.mark.parametrize("noise, floor, expected, verdict", [
+        # regular's noise 1 against a floor of 0.5: exactly at the margin 2, so at the floor;
+        # 4/1 and 8/1 are lower bounds above 1.5: yes
+        ({"regular": 1.0, "pseudorandom": 4.0, "random": 8.0}, 0.5,
+         [(4.0, "lower", "yes"), (8.0, "lower", "yes")], "reproduced"),
+        # the same floor, pseudo-random 1.25: a lower bound below 1.5 cannot say no
+        ({"regular": 1.0, "pseudorandom": 1.25, "random": 8.0}, 0.5,
+         [(1.25, "lower", "not testable"), (8.0, "lower", "yes")], "reproduced"),
+        # a floor of 0.375 (margin: 0.75 < 1): regular's noise is measured, 1.25 says no
+        ({"regular": 1.0, "pseudorandom": 1.25, "random": 8.0}, 0.375,
+         [(1.25, "", "no"), (8.0, "", "yes")], "partly reproduced"),
+    ])
+    def test_a_denominator_at_its_floor_is_a_lower_bound(self, noise, floor, expected,
+                                                         verdict):
+        t = with_floor(table(self.noises(noise)), {("regular", 40, False): floor})
+        res = decide(Sample(t), CFG, 1)
+        got = [(p.ratio.value, p.bound, p.answer) for p in res.parts]
+        assert got == expected and res.verdict == verdict
+        assert [p.label for p in res.parts] == ["noise pseudorandom/regular at 40²",
+                                                "noise random/regular at 40²"]
+
+    def test_a_numerator_at_its_floor_is_an_upper_bound(self):
+        """Claim 2 at 40²: random's noise 1 at its floor 0.5. random/regular = 1/2 = 0.5 is
+        an upper bound below 1.5: no; random/pseudorandom = 1/0.5 = 2 would be yes, but an
+        upper bound cannot say yes."""
+        t = with_floor(table(self.noises({"regular": 2.0, "pseudorandom": 0.5, "random": 1.0})),
+                       {("random", 40, False): 0.5})
+        res = decide(Sample(t), CFG, 2)
+        got = [(p.label, p.ratio.value, p.bound, p.answer) for p in res.parts]
+        assert got == [("noise random/regular at 40²", 0.5, "upper", "no"),
+                       ("noise random/pseudorandom at 40²", 2.0, "upper", "not testable")]
+        assert res.verdict == "not reproduced"
+
+    def test_two_noises_at_their_floor_decide_nothing(self):
+        """Every layout's noise at its floor (noise 1, floor 0.5): no part is testable, and
+        the claim is not testable, not reproduced."""
+        t = with_floor(table(self.noises({d: 1.0 for d in DISTS})),
+                       {(d, 40, False): 0.5 for d in DISTS})
+        res = decide(Sample(t), CFG, 1)
+        assert [(p.answer, p.why) for p in res.parts] == [
+            ("not testable", "both noises at the measurement floor")] * 2
+        assert res.verdict == "not testable"
+
+    def test_the_floor_rule_reads_the_margin(self):
+        """A floor of 0.375 under a noise of 1: at the floor with margin 3 (1 <= 1.125), not
+        with the default margin 2 (1 > 0.75)."""
+        t = with_floor(table(self.noises({"regular": 1.0, "pseudorandom": 1.25,
+                                          "random": 8.0})), {("regular", 40, False): 0.375})
+        group = ("regular", 40, False)
+        assert not Sample(t).at_floor(NOISE, group)
+        assert Sample(t, floor_margin=3.0).at_floor(NOISE, group)
+        assert not Sample(t, floor_margin=3.0).at_floor(PRIMARY_ERROR, group)  # noise only
+
+    def test_artefact_groups_make_their_comparisons_not_testable(self):
+        """Claim 4 with regular and pseudo-random 80² artefacts (their ratios 1.375 would be
+        yes): those parts and the ranking are not testable, random's 1.75 decides alone."""
+        vals = TestClaim4.errors({"regular": 1.375, "pseudorandom": 1.375, "random": 1.75})
+        bad = frozenset({("regular", 80, False), ("pseudorandom", 80, False)})
+        res = decide(Sample(table(vals), artefacts=bad), CFG, 4)
+        assert [(p.label, p.ratio.value, p.answer, p.why) for p in parts_of(res)] == [
+            ("regular 80²/60²", 1.375, "not testable", "artefact run regular_80"),
+            ("pseudorandom 80²/60²", 1.375, "not testable", "artefact run pseudorandom_80"),
+            ("random 80²/60²", 1.75, "yes", ""),
+            ("random's ratio the largest", 1.75, "not testable",
+             "regular, pseudorandom not testable")]
+        assert res.verdict == "reproduced"
+        # every 80² group an artefact (a dt above the viscous limit at 80²): not testable
+        every = frozenset((d, 80, False) for d in DISTS)
+        assert decide(Sample(table(vals), artefacts=every), CFG, 4).verdict == "not testable"
+
+    def test_an_artefact_group_is_never_the_best_case(self):
+        """Claim 6 (CFG: fine = n >= 60, noise and error): regular 80² has the lowest values
+        (0.5) but is an artefact; the best fine regular case is then regular 60² (1), the best
+        other pseudo-random 40² (1.5): 1.5/1 = 1.5 > 1, yes."""
+        vals = {(d, n, False): {m: 2.0 for m in MEASURES} for d in DISTS for n in (40, 60, 80)}
+        vals[("regular", 80, False)] = {m: 0.5 for m in MEASURES}
+        vals[("regular", 60, False)] = {m: 1.0 for m in MEASURES}
+        vals[("pseudorandom", 40, False)] = {m: 1.5 for m in MEASURES}
+        bad = frozenset({("regular", 80, False)})
+        res = decide(Sample(table(vals), artefacts=bad), CFG, 6)
+        primary = [p for p in res.parts if p.measure == PRIMARY_ERROR]
+        assert [(p.label, p.ratio.value, p.answer) for p in primary] == [
+            ("best other pseudorandom_40 / best regular fine regular_60", 1.5, "yes")]
+        assert res.verdict == "reproduced"
+        # without the artefact mark regular 80² is the best fine case: 1.5/0.5 = 3
+        plain = decide(Sample(table(vals)), CFG, 6)
+        assert [p.ratio.value for p in plain.parts if p.measure == PRIMARY_ERROR] == [3.0]
+
+    def test_the_claim_row_names_the_untestable_parts(self):
+        """evaluate: the claims table's not_testable column and the parts' why and bound."""
+        vals = TestClaim4.errors({"regular": 1.375, "pseudorandom": 1.375, "random": 1.75})
+        t = table(vals).assign(instant=1, time_s=0.15)
+        claims, claim_parts, _ = evaluate(t, CFG, frozenset({("regular", 80, False)}))
+        row = claims.set_index("claim_id").loc[4]
+        assert row["not_testable"] == ("regular 80²/60² (artefact run regular_80); random's "
+                                       "ratio the largest (regular not testable)")
+        assert row["verdict"] == "reproduced"
+        mine = claim_parts[(claim_parts["claim_id"] == 4)
+                           & (claim_parts["measure"] == PRIMARY_ERROR)]
+        assert list(mine["answer"]) == ["not testable", "yes", "yes", "not testable"]
+
+
+def parts_of(result):
+    """The parts of the primary measure."""
+    return [p for p in result.parts if p.measure == result.primary]

@@ -40,6 +40,7 @@ class PostConfig:
     steady_tolerance: float = 0.05  # steady: KE and error change < this over the last third
     corner_radius: float = 0.1  # lid-corner regions left out of one measure, in units of L
     hot_speed: float = 2.0  # a run ending with a particle faster than this [U] has an artefact
+    noise_floor_margin: float = 2.0  # a noise within this factor of its fit floor is a bound
     animations: bool = True  # a GIF of the particles of every run
     animation_colour_by: str = "stripes"  # particle colour in the animations
 
@@ -54,7 +55,7 @@ class PostConfig:
                                  f"got {value!r}")
         positive = ("rel_floor", "kernel_sum_min", "band_halfwidth", "claim_order_ratio",
                     "claim_clear_ratio", "claim_worse_ratio", "steady_tolerance",
-                    "corner_radius", "hot_speed")
+                    "corner_radius", "hot_speed", "noise_floor_margin")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
@@ -87,7 +88,7 @@ FIELDS_KEYS = ("grid_n", "average_last", "rel_floor", "kernel_sum_min", "band_ha
                "profile_points", "noise_fit_degree", "noise_cross_degree")
 CLAIM_KEYS = ("claim_min_n", "claim_fine_n", "claim_order_ratio", "claim_clear_ratio",
               "claim_worse_ratio", "claim_improvement", "spin_up_s", "claim_average_last",
-              "steady_tolerance", "corner_radius")
+              "steady_tolerance", "corner_radius", "hot_speed", "noise_floor_margin")
 FIGURE_KEYS = ("dpi",)
 
 

@@ -95,7 +95,7 @@ def case_metrics(fields: CaseFields) -> dict[str, Any]:
     vec = np.where(fields.valid, np.linalg.norm(fields.sph - fields.ref, axis=-1), np.nan)
     out["rms_vector_error_over_U"] = _rms(vec)
     out["masked_fraction"] = float(1.0 - fields.valid.mean())
-    errors, noises, biases = [], [], []
+    errors, noises, floors, biases = [], [], [], []
     for line, prof in fields.profiles.items():
         diff = (prof.interpolated - prof.reference)[1:-1]
         out[f"{line}_rms_error_over_U"] = _rms(diff)
@@ -106,9 +106,11 @@ def case_metrics(fields: CaseFields) -> dict[str, Any]:
         out[f"{line}_bias_over_U"] = prof.bias
         errors.append(out[f"{line}_rms_error_over_U"])
         noises.append(prof.noise)
+        floors.append(prof.noise_floor)
         biases.append(prof.bias)
     out["profile_rms_error_over_U"] = float(np.mean(errors))
     out["profile_noise_over_U"] = float(np.mean(noises))
+    out["profile_noise_floor_over_U"] = float(np.mean(floors))
     out["profile_bias_over_U"] = float(np.mean(biases))
     hist = fields.history
     length, speed, rho0 = m["length"], m["lid_speed"], m["rho0"]

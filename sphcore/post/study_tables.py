@@ -4,7 +4,7 @@ steadiness), metrics over time, the seed summary with intervals, and the verdict
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -13,15 +13,16 @@ import pandas as pd
 from sphcore.post.config import PostConfig
 from sphcore.post.fields import read_series
 from sphcore.post.metrics import read_metrics, sort_cases
+from sphcore.post.run_health import doubts
 from sphcore.post.statistics import mean_interval, wilson_interval
 from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
-from sphcore.post.verdicts import evaluate_per_scheme
+from sphcore.post.verdicts import evaluate_per_scheme, runs_for_claims, select
 
 COMMON = "common_rms_error_over_U"
 COMMON_NO_CORNERS = "common_rms_error_no_lid_corners_over_U"
 SUMMARY_METRICS = (COMMON, COMMON_NO_CORNERS, "rms_abs_error_over_U", "l1_abs_error_over_U",
                    "max_abs_error_over_U", "rms_vector_error_over_U", "profile_rms_error_over_U",
-                   "profile_noise_over_U", "profile_bias_over_U")
+                   "profile_noise_over_U", "profile_noise_floor_over_U", "profile_bias_over_U")
 
 
 def read_series_tables(paths: Iterable[str | Path]) -> pd.DataFrame:
@@ -89,6 +90,34 @@ def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
     return sort_cases(out)
 
 
+def quoted_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
+                   ) -> pd.DataFrame:
+    """``metrics`` with every quoted measure (SUMMARY_METRICS) replaced by its value in the
+    claims' selection: the mean over each scheme's last ``claim_average_last`` stored
+    instants, so that a number quoted anywhere is the one a verdict rests on
+    (docs/postprocessing.md, "One value per quantity"). Health columns (max speed, kinetic
+    energy, steadiness) stay those of the final state."""
+    if series is None or series.empty:
+        return metrics
+    frames = []
+    for _, sub in series.groupby("scheme", sort=False):
+        sub = sub.assign(relaxed=sub["relaxed"].astype(bool), n=sub["n"].astype(int))
+        instants = sorted(int(k) for k in sub["instant"].unique())[-cfg.claim_average_last:]
+        # packed starts too: every run's quoted values follow the one convention
+        frames.append(select(runs_for_claims(sub.drop(columns="start", errors="ignore")),
+                             instants).table)
+    averaged = pd.concat(frames, ignore_index=True)
+    cols = [c for c in SUMMARY_METRICS if c in averaged and c in metrics]
+    keyed = averaged.set_index(["scheme", "case_id"])[cols]
+    out = metrics.copy()
+    key = pd.MultiIndex.from_arrays([out["scheme"].astype(str), out["case_id"].astype(str)])
+    found = key.isin(keyed.index)
+    for c in cols:
+        values = keyed[c].reindex(key).to_numpy()
+        out[c] = np.where(found, values, out[c].to_numpy())
+    return out
+
+
 def seed_summary(metrics: pd.DataFrame) -> pd.DataFrame:
     """Per (scheme, distribution, n, relaxed): runs, complete runs, the divergence rate with
     its 95 % Wilson interval, and for each summary metric the mean, sample std and 95 %
@@ -113,31 +142,45 @@ def seed_summary(metrics: pd.DataFrame) -> pd.DataFrame:
 
 
 def build_tables(metrics_paths: Sequence[str | Path], series_paths: Sequence[str | Path],
-                 fields_paths: Sequence[str | Path], cfg: PostConfig) -> dict[str, pd.DataFrame]:
+                 fields_paths: Sequence[str | Path], cfg: PostConfig,
+                 viscous_ratio: Mapping[str, Mapping[int, float]] | None = None
+                 ) -> dict[str, pd.DataFrame]:
     """Every table of the study: metrics, metrics_over_time, metrics_summary, claims,
-    claim_parts, claims_over_time (results/tables/<name>.csv)."""
+    claim_parts, claims_over_time (results/tables/<name>.csv). ``viscous_ratio``: scheme ->
+    n -> dt / viscous limit, for the run health behind the claims (run_health.doubts)."""
     metrics = read_metrics(metrics_paths)
     series = read_series_tables(series_paths)
     series, shares = add_common_mask_measures(series, fields_paths, cfg)
     metrics = final_metrics(metrics, series, cfg)
     metrics = metrics.assign(common_mask_share=metrics["scheme"].map(shares))
-    claims, parts, over_time = evaluate_per_scheme(series, cfg)
+    artefacts = artefact_groups(metrics, viscous_ratio or {}, cfg)
+    claims, parts, over_time = evaluate_per_scheme(series, cfg, artefacts)
     return {"metrics": metrics, "metrics_over_time": series,
-            "metrics_summary": seed_summary(metrics), "claims": claims,
+            "metrics_summary": seed_summary(quoted_metrics(metrics, series, cfg)),
+            "claims": claims,
             "claim_parts": parts, "claims_over_time": over_time}
 
 
 
+def artefact_groups(metrics: pd.DataFrame, viscous_ratio: Mapping[str, Mapping[int, float]],
+                    cfg: PostConfig) -> dict[str, frozenset]:
+    """scheme -> the case groups whose runs cannot test a claim (run_health.doubts: a
+    flaring particle, or dt above the viscous limit at that n)."""
+    return {str(s): frozenset(doubts(metrics, str(s), viscous_ratio.get(str(s), {}), cfg).groups)
+            for s in dict.fromkeys(metrics["scheme"])}
+
+
 def build_regime_tables(inputs: dict[str, Sequence[str | Path]],
-                        regime_of: Callable[[str | Path], tuple[str, float]], cfg: PostConfig
-                        ) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
+                        regime_of: Callable[[str | Path], tuple[str, float]], cfg: PostConfig,
+                        viscous_ratio: Mapping[str, Mapping[str, Mapping[int, float]]]
+                        | None = None) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
     """``build_tables`` for each regime of a study of several, stacked in regime order with
     regime and reynolds columns after the scheme (and the profiles table likewise).
 
     ``inputs``: the per-case paths ("metrics", "series", "fields", "profiles"), in case order;
     ``regime_of(path)``: (regime name, Re) of the case a path belongs to. Each regime is a
     study of its own: its common mask, steadiness, seed summary and claims (docs/
-    postprocessing.md, "Regimes")."""
+    postprocessing.md, "Regimes"). ``viscous_ratio``: regime name -> as in build_tables."""
     from sphcore.post.tables import read_profiles
 
     names = list(dict.fromkeys(regime_of(p) for p in inputs["metrics"]))
@@ -145,7 +188,8 @@ def build_regime_tables(inputs: dict[str, Sequence[str | Path]],
     profiles = []
     for name, reynolds in names:
         mine = {k: [p for p in paths if regime_of(p)[0] == name] for k, paths in inputs.items()}
-        tables = build_tables(mine["metrics"], mine["series"], mine["fields"], cfg)
+        tables = build_tables(mine["metrics"], mine["series"], mine["fields"], cfg,
+                              (viscous_ratio or {}).get(name))
         for key, table in tables.items():
             stacked.setdefault(key, []).append(_with_regime(table, name, reynolds))
         profiles.append(_with_regime(read_profiles(mine["profiles"]), name, reynolds))

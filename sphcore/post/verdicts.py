@@ -3,8 +3,9 @@ and on the average of the last instants, on several measures (docs/postprocessin
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import pandas as pd
@@ -22,13 +23,17 @@ CLAIMS = {
     6: "A regular, fine distribution gives the best overall result.",
 }
 NOISE = "profile_noise_over_U"
+# the noise fit applied to the reference itself: a noise this close to it is not measured
+NOISE_FLOOR = "profile_noise_floor_over_U"
 PRIMARY_ERROR = "common_rms_error_over_U"
 # the error measures claims 3, 4 and 6 are tested on, the primary one first
 ERROR_MEASURES = (PRIMARY_ERROR, "common_rms_error_no_lid_corners_over_U",
                   "l1_abs_error_over_U", "max_abs_error_over_U", "rms_vector_error_over_U",
                   "profile_rms_error_over_U")
-VERDICTS = ("reproduced", "partly reproduced", "not reproduced", "undecided")
+NOT_TESTABLE = "not testable"
+VERDICTS = ("reproduced", "partly reproduced", "not reproduced", "undecided", NOT_TESTABLE)
 YES, NO, UNDECIDED = "yes", "no", "undecided"
+CaseGroup = tuple[str, int, bool]  # (distribution, n, relaxed)
 
 
 @dataclass(frozen=True)
@@ -39,15 +44,21 @@ class Part:
     measure: str
     ratio: Interval
     threshold: float
-    answer: str  # yes (above the threshold), no (below), undecided (the interval straddles)
+    answer: str  # yes (above the threshold), no (below), undecided (the interval straddles),
+    # not testable (an artefact group, or a noise at its floor that cannot decide it)
+    bound: str = ""  # "lower" / "upper": the ratio is a bound (a noise at its floor)
+    why: str = ""  # why the part is not testable
 
 
 class Sample:
     """Per-run values of one time selection: ``table`` has one row per run with the id
     columns, status and the measure columns (already averaged over the selected instants)."""
 
-    def __init__(self, table: pd.DataFrame) -> None:
+    def __init__(self, table: pd.DataFrame, artefacts: frozenset[CaseGroup] = frozenset(),
+                 floor_margin: float = 2.0) -> None:
         self.table = table
+        self.artefacts = artefacts  # case groups whose runs cannot test a claim (run health)
+        self.floor_margin = floor_margin
         self.complete = table[table["status"] == "complete"] if not table.empty else table
         # the claims ask for the same few case groups many times: split the tables once
         self._complete_groups = _groups(self.complete.set_index("seed", drop=False))
@@ -69,6 +80,18 @@ class Sample:
                 sel = t.iloc[:0].set_index("seed")
             self._values[key] = sel[measure].astype(float)
         return self._values[key]
+
+    def at_floor(self, measure: str, group: CaseGroup) -> bool:
+        """The group's mean noise is within ``floor_margin`` times its mean noise floor: the
+        fit's residual on the reference itself, so the value is an upper bound of the noise,
+        not a measurement (docs/postprocessing.md, "Bounds and untestable parts")."""
+        if measure != NOISE:
+            return False
+        noise = self.values(NOISE, *group)
+        floor = self.values(NOISE_FLOOR, *group)
+        if not len(noise) or not len(floor) or not math.isfinite(floor.mean()):
+            return False
+        return bool(noise.mean() <= self.floor_margin * floor.mean())
 
     def divergence(self, dist: str, n: int, relaxed: bool = False) -> Interval:
         """The share of diverged runs of a case group, with its Wilson interval
@@ -113,13 +136,44 @@ def compare(sample: Sample, label: str, measure: str, num: tuple, den: tuple,
     if paired:
         b = b.loc[a.index]
     r = ratio_interval(a.to_numpy(), b.to_numpy(), paired=paired)
-    return Part(label, measure, r, threshold, answer(r, threshold))
+    return testable(sample, Part(label, measure, r, threshold, answer(r, threshold)),
+                    num, den)
+
+
+def testable(sample: Sample, part: Part, num: CaseGroup, den: CaseGroup) -> Part:
+    """``part`` with the rules of docs/postprocessing.md, "Bounds and untestable parts": a
+    comparison with an artefact group is not testable; a noise at its floor makes the ratio a
+    bound (denominator at the floor: a lower bound, numerator: an upper bound), which decides
+    the part only in its own direction; two noises at their floor decide nothing."""
+    bad = [g for g in (num, den) if g in sample.artefacts]
+    if bad:
+        names = " and ".join(f"{d}_{n}" + ("_relaxed" if r else "") for d, n, r in bad)
+        return dataclasses.replace(part, answer=NOT_TESTABLE, why=f"artefact run {names}")
+    low, high = sample.at_floor(part.measure, den), sample.at_floor(part.measure, num)
+    if low and high:
+        return dataclasses.replace(part, answer=NOT_TESTABLE,
+                                   why="both noises at the measurement floor")
+    if low:
+        keep = part.answer == YES
+        return dataclasses.replace(part, bound="lower", answer=part.answer if keep else
+                                   NOT_TESTABLE, why="" if keep else
+                                   "the denominator's noise at the measurement floor")
+    if high:
+        keep = part.answer == NO
+        return dataclasses.replace(part, bound="upper", answer=part.answer if keep else
+                                   NOT_TESTABLE, why="" if keep else
+                                   "the numerator's noise at the measurement floor")
+    return part
 
 
 def combine(answers: Sequence[str]) -> str:
     """A claim from its parts: all yes -> reproduced, all no -> not reproduced, yes and no
-    mixed -> partly reproduced, otherwise (an undecided part, none contradicting) undecided
+    mixed -> partly reproduced, otherwise (an undecided part, none contradicting) undecided;
+    not testable parts are left out, and a claim with no other part is not testable
     (docs/postprocessing.md, "From parts to a verdict")."""
+    if answers and all(a == NOT_TESTABLE for a in answers):
+        return NOT_TESTABLE
+    answers = [a for a in answers if a != NOT_TESTABLE]
     yes, no = answers.count(YES), answers.count(NO)
     if yes and no:
         return "partly reproduced"
@@ -171,7 +225,8 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
         part = compare(sample, f"{d} 80²/60²", measure, (d, 80, False), (d, 60, False),
                        cfg.claim_worse_ratio)
         hi, lo = sample.divergence(d, 80), sample.divergence(d, 60)
-        if hi.value > 0 and (not math.isfinite(lo.value) or hi.value > lo.value):
+        if part.answer != NOT_TESTABLE and hi.value > 0 and (
+                not math.isfinite(lo.value) or hi.value > lo.value):
             # a divergence is the lowest quality: for the comparison below its ratio is +inf
             ratio = part.ratio if math.isfinite(part.ratio.value) else \
                 Interval(math.inf, math.nan, math.nan, 0)
@@ -185,9 +240,15 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
         rank = {d: (sample.divergence(d, 80).value, ratios[d]) for d in ratios}
         top = not math.isnan(ratios["random"]) and all(
             rank["random"] > rank[d] for d in ratios if d != "random")
-        parts.append(Part("random's ratio the largest", measure,
-                          Interval(ratios["random"], math.nan, math.nan, 1),
-                          max(others), YES if top else NO))
+        rank_part = Part("random's ratio the largest", measure,
+                         Interval(ratios["random"], math.nan, math.nan, 1),
+                         max(others), YES if top else NO)
+        unfit = [p.label.split()[0] for p in parts if p.answer == NOT_TESTABLE]
+        if unfit:
+            # a ranking against a ratio that cannot be tested is no ranking
+            rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
+                                            why=f"{', '.join(unfit)} not testable")
+        parts.append(rank_part)
     return parts
 
 
@@ -204,8 +265,9 @@ def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     """Claim 6 on one measure: the best (lowest, mean over seeds) unrelaxed case with
     n >= claim_min_n is regular with n >= claim_fine_n, beyond the interval of the ratio
     best-other / best-regular-fine (docs/postprocessing.md, "Claim 6")."""
+    # an artefact group cannot be the best (or the reference) result
     groups = [(d, n, False) for n in _resolutions(sample, cfg.claim_min_n)
-              for d in DISTRIBUTIONS]
+              for d in DISTRIBUTIONS if (d, n, False) not in sample.artefacts]
     means = {g: sample.values(measure, *g).mean() for g in groups}
     means = {g: m for g, m in means.items() if math.isfinite(m)}
     fine = {g: m for g, m in means.items() if g[0] == "regular" and g[1] >= cfg.claim_fine_n}
@@ -274,7 +336,8 @@ def runs_for_claims(series: pd.DataFrame) -> pd.DataFrame:
         (series["status"] == "complete") | (series["instant"] == last), "complete"), last=last)
 
 
-def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
+def select(series: pd.DataFrame, instants: Sequence[int],
+           artefacts: frozenset[CaseGroup] = frozenset(), floor_margin: float = 2.0) -> Sample:
     """One row per run: the measures averaged over the given instants (1 = first stored) of
     the metrics over time, or of ``runs_for_claims`` of them.
 
@@ -293,7 +356,7 @@ def select(series: pd.DataFrame, instants: Sequence[int]) -> Sample:
     gone = ends[(ends["status"] != "complete") & (ends["instant"] < min(instants, default=0))]
     if len(gone):
         table = pd.concat([table, gone[IDS + ["status"]]], ignore_index=True)
-    return Sample(table)
+    return Sample(table, artefacts, floor_margin)
 
 
 def instants_after(series: pd.DataFrame, spin_up_s: float) -> list[int]:
@@ -310,17 +373,21 @@ def _values_text(parts: Sequence[Part], measure: str) -> str:
             continue
         r = p.ratio
         band = f" [{r.lo:.3g}, {r.hi:.3g}]" if r.spread else ""
-        out.append(f"{p.label}: {r.value:.3g}{band} ({p.answer})")
+        sign = {"lower": "≥ ", "upper": "≤ "}.get(p.bound, "")
+        why = f": {p.why}" if p.why else ""
+        out.append(f"{p.label}: {sign}{r.value:.3g}{band} ({p.answer}{why})")
     return "; ".join(out)
 
 
-def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
+def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None,
+             artefacts: frozenset[CaseGroup] = frozenset()
              ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(claims, claim_parts, claims_over_time) for one scheme's metrics over time.
 
     The main verdict uses the measures averaged over the last ``claim_average_last`` instants;
     every instant after ``spin_up_s`` is judged on its own for ``holds_at``
-    (docs/postprocessing.md, "Instants and measures")."""
+    (docs/postprocessing.md, "Instants and measures"). ``artefacts``: the scheme's case
+    groups whose runs cannot test a claim (sphcore.post.run_health.doubts)."""
     cfg = cfg or PostConfig()
     scheme = str(series["scheme"].iloc[0]) if not series.empty else ""
     series = series.assign(relaxed=series["relaxed"].astype(bool), n=series["n"].astype(int))
@@ -328,10 +395,11 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
     judged = instants_after(series, cfg.spin_up_s)
     runs = runs_for_claims(series)
     final = Sample(pd.DataFrame()) if not all_instants else \
-        select(runs, all_instants[-cfg.claim_average_last:])
+        select(runs, all_instants[-cfg.claim_average_last:], artefacts, cfg.noise_floor_margin)
     rows, part_rows, time_rows = [], [], []
     one_seed = final.seeds() <= 1
-    at = {k: select(runs, [k]) for k in judged}  # one selection per instant, for every claim
+    # one selection per instant, for every claim
+    at = {k: select(runs, [k], artefacts, cfg.noise_floor_margin) for k in judged}
     for cid, text in CLAIMS.items():
         res = decide(final, cfg, cid)
         over_time = []
@@ -357,20 +425,26 @@ def evaluate(series: pd.DataFrame, cfg: PostConfig | None = None
             "values": _values_text(res.parts, res.primary) if cid != 5 else
             "; ".join(_values_text(res.parts, m) for m in (PRIMARY_ERROR, NOISE)),
             "averaged_instants": len(all_instants[-cfg.claim_average_last:]),
+            "not_testable": "; ".join(f"{p.label} ({p.why})" for p in res.parts
+                                      if p.answer == NOT_TESTABLE and p.measure in
+                                      (res.primary, NOISE)),
         })
         for p in res.parts:
             part_rows.append({"scheme": scheme, "claim_id": cid, "measure": p.measure,
                               "part": p.label, "ratio": p.ratio.value, "lo": p.ratio.lo,
                               "hi": p.ratio.hi, "runs": p.ratio.n, "threshold": p.threshold,
-                              "answer": p.answer})
+                              "answer": p.answer, "bound": p.bound, "why": p.why})
     return pd.DataFrame(rows), pd.DataFrame(part_rows), pd.DataFrame(time_rows)
 
 
-def evaluate_per_scheme(series: pd.DataFrame, cfg: PostConfig | None = None
+def evaluate_per_scheme(series: pd.DataFrame, cfg: PostConfig | None = None,
+                        artefacts: Mapping[str, frozenset[CaseGroup]] | None = None
                         ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """``evaluate`` for each scheme of ``series``, the tables stacked in scheme order."""
+    """``evaluate`` for each scheme of ``series``, the tables stacked in scheme order;
+    ``artefacts``: scheme -> its artefact case groups."""
     out: list[list[pd.DataFrame]] = [[], [], []]
-    for _, sub in series.groupby("scheme", sort=False):
-        for k, table in enumerate(evaluate(sub, cfg)):
+    for scheme, sub in series.groupby("scheme", sort=False):
+        bad = (artefacts or {}).get(str(scheme), frozenset())
+        for k, table in enumerate(evaluate(sub, cfg, bad)):
             out[k].append(table)
     return tuple(pd.concat(t, ignore_index=True) if t else pd.DataFrame() for t in out)

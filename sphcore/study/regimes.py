@@ -152,3 +152,19 @@ def _check_runs(config: dict[str, Any], scheme: str, regime: Regime, params: Any
             raise ValueError(f"config key {what}: {scheme} runs only {steps} steps at n = {n} "
                              f"(dt = {dt:.3g} s), fewer than the numerics.snapshots = "
                              f"{snapshots} it stores; give a later end time")
+
+
+def viscous_ratios(config: dict[str, Any], regime: Regime, resolutions: list[int]
+                   ) -> dict[str, dict[int, float]]:
+    """scheme -> n -> dt / viscous limit 0.125 h^2/nu of the study's schemes in ``regime``
+    (run health: above 1 a run's dt is not the one its formulation prescribes)."""
+    from sphcore.schemes import get_scheme
+
+    out: dict[str, dict[int, float]] = {}
+    for scheme in config["study"]["schemes"]:
+        params, module = regime_params(config, scheme, regime), get_scheme(scheme)
+        out[scheme] = {}
+        for n in resolutions:
+            limit = module.timestep_limits(params, int(n)).get("viscous", math.nan)
+            out[scheme][int(n)] = module.resolved_dt(params, int(n)) / limit
+    return out

@@ -248,6 +248,7 @@ properties:
       steady_tolerance: {description: "a case is steady when its kinetic energy and its error change by less than this fraction over the last third of the run", type: number, exclusiveMinimum: 0, default: 0.05}
       corner_radius: {description: "lid-corner regions left out of one error measure, in units of L", type: number, exclusiveMinimum: 0, default: 0.1}
       hot_speed: {description: "run health: a run whose fastest particle ends above this [U] is an artefact, and the claims resting on it are named", type: number, exclusiveMinimum: 0, default: 2.0}
+      noise_floor_margin: {description: "a case's noise within this factor of its noise floor (the fit applied to the reference) is a bound, not a measurement: a comparison it cannot decide is 'not testable'", type: number, exclusiveMinimum: 0, default: 2.0}
       dpi: {description: PNG resolution, type: integer, minimum: 50, default: 200}
       animations: {description: "make a particle animation of every run (and frame strips for the report)", type: boolean, default: true}
       animation_colour_by: {description: "particle colour in the animations: bands of initial rows (stripes), the initial row (row) or |v|/U (speed)", type: string, enum: [stripes, row, speed], default: stripes}

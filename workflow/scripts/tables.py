@@ -11,19 +11,25 @@ from sphcore.post.config import PostConfig
 from sphcore.post.study_tables import build_regime_tables, build_tables
 from sphcore.post.tables import read_profiles, write_csv
 from sphcore.runtime.logs import step_logging
+from sphcore.study.regimes import regimes, viscous_ratios
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "tables") as log:
     config = PostConfig.from_dict(dict(sm.params.post))
     inputs = {name: list(getattr(sm.input, name)) for name in ("metrics", "series", "fields",
                                                               "profiles")}
+    resolutions = list(sm.config["study"]["resolutions"])
+    # run health: dt / viscous limit of every scheme and n, per regime
+    ratios = {r.name: viscous_ratios(sm.config, r, resolutions) for r in regimes(sm.config)}
     if sm.params.regimes is None:
-        tables = build_tables(inputs["metrics"], inputs["series"], inputs["fields"], config)
+        (only,) = ratios.values()
+        tables = build_tables(inputs["metrics"], inputs["series"], inputs["fields"], config,
+                              only)
         profiles = read_profiles(inputs["profiles"])
     else:
         regime_of = {case: tuple(v) for case, v in dict(sm.params.regimes).items()}
         tables, profiles = build_regime_tables(
-            inputs, lambda path: regime_of[str(Path(path).parent)], config)
+            inputs, lambda path: regime_of[str(Path(path).parent)], config, ratios)
     for name, table in tables.items():
         write_csv(table, sm.output[name] if name != "metrics_summary" else sm.output.summary)
     write_csv(profiles, sm.output.profiles)

@@ -15,7 +15,7 @@ import pandas as pd
 from sphcore.post.run_health import DECIDING
 
 VERDICT_CLASSES = {"reproduced": "ok", "not reproduced": "bad", "partly reproduced": "warn",
-                   "undecided": "none"}
+                   "undecided": "none", "not testable": "none"}
 ERROR = "common_rms_error_over_U"
 NOISE = "profile_noise_over_U"
 
@@ -52,8 +52,14 @@ def _part_text(p: pd.Series) -> str:
     band = ""
     if pd.notna(p.get("lo")) and pd.notna(p.get("hi")) and math.isfinite(float(p["lo"])):
         band = f" [{_ratio_text(float(p['lo']))}, {_ratio_text(float(p['hi']))}]"
-    mark = {"yes": "✓", "no": "✗"}.get(str(p["answer"]), "?")
-    return f"{compact_label(p['part'], str(p['measure']))} {_ratio_text(ratio)}{band} {mark}"
+    mark = {"yes": "✓", "no": "✗", "not testable": "– not testable"}.get(str(p["answer"]), "?")
+    why = str(p.get("why", "") or "") if pd.notna(p.get("why", "")) else ""
+    if why:
+        mark += f" ({why})"
+    # a noise at its floor makes the ratio a bound (docs/postprocessing.md)
+    sign = {"lower": "≥ ", "upper": "≤ "}.get(str(p.get("bound", "") or ""), "")
+    return (f"{compact_label(p['part'], str(p['measure']))} {sign}{_ratio_text(ratio)}{band} "
+            f"{mark}")
 
 
 def claims_detail(claims: pd.DataFrame | None, parts: pd.DataFrame | None,

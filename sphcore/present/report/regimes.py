@@ -21,7 +21,7 @@ TEMPLATE = DEFAULT_TEMPLATE.with_name("regimes.html.j2")
 # noisiest (2), a regular fine layout best overall (6)
 ANSWER_CLAIMS = (1, 2, 6)
 SHORT = {"reproduced": "yes", "partly reproduced": "partly", "not reproduced": "no",
-         "undecided": "undecided"}
+         "undecided": "undecided", "not testable": "not testable"}
 
 
 def _x(value: float) -> str:
@@ -38,15 +38,15 @@ def answer_sentence(row: Mapping[str, Any]) -> str:
     effect at the last stored instant, in two sentences."""
     verdicts = [row.get(f"claim_{c}", "undecided") for c in ANSWER_CLAIMS]
     held = sum(v == "reproduced" for v in verdicts)
-    if all(v == "undecided" for v in verdicts):
+    if all(v in ("undecided", "not testable") for v in verdicts):
         holds = "cannot be decided on these runs"
     elif held == len(ANSWER_CLAIMS):
         holds = "holds"
     elif held or "partly reproduced" in verdicts:
         holds = "holds in part"
     else:
-        holds = "does not hold" + (" where the runs decide it" if "undecided" in verdicts
-                                   else "")
+        holds = "does not hold" + (" where the runs decide it" if {"undecided", "not testable"}
+                                   & set(verdicts) else "")
     scheme = SCHEME_IN_TEXT.get(row["scheme"], row["scheme"])
     coarse, fine = (_quoted(row) * 2)[:2] if len(_quoted(row)) < 2 else _quoted(row)[-2:]
     steady = f"{row['steady_runs']} of {row['complete_runs']} complete runs are steady at the end"
