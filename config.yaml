@@ -121,7 +121,7 @@ postprocessing:
   animation_colour_by: stripes  # animations: bands of initial rows (stripes), row, or speed
 
 report:
-  title: "Regular or random: the SPH initial particle distribution, reproduced"
+  title: "Regular or random: what the SPH initial particle distribution changes"
   significant_digits: 4    # significant digits of numbers in the report's tables
   best_rules:              # metric-name substring -> best value: min, max or absmin (closest to 0)
     error: min

@@ -22,7 +22,7 @@ import yaml
 
 from sphcore.files.runs import RunData, write_run
 from sphcore.post.config import PostConfig
-from sphcore.post.study_tables import final_metrics, seed_summary
+from sphcore.post.study_tables import final_metrics, quoted_metrics, seed_summary
 from sphcore.post.verdicts import evaluate_per_scheme
 from sphcore.present.names import CAPTIONS, FIGURE_NAMES, FIGURE_SUBJECTS, HEADLINE_NAMES
 from sphcore.present.report import provenance
@@ -147,7 +147,7 @@ def make_tables(seeds: list[int], config: dict) -> dict[str, pd.DataFrame]:
     claims, parts, over_time = evaluate_per_scheme(series, cfg)
     return {"metrics": metrics, "metrics_over_time": series, "claims": claims,
             "claim_parts": parts, "claims_over_time": over_time,
-            "metrics_summary": seed_summary(metrics)}
+            "metrics_summary": seed_summary(quoted_metrics(metrics, series, cfg))}
 
 
 FIGURE_SHAPES = {"fig1_initial": (4.6, 5.9), "fig2_abs_error": (5.1, 5.9),
@@ -381,8 +381,7 @@ def test_verdict_matrix_is_claims_by_schemes(study: dict) -> None:
         for s, cell in zip(SCHEMES, row[1:], strict=True):
             r = claims[(claims["scheme"] == s) & (claims["claim_id"] == cid)].iloc[0]
             assert cell[0].startswith(r["verdict"])
-            assert r["holds_at"] in cell[0]
-            assert "one seed" in cell[0]
+            assert r["holds_at"].removeprefix("holds at ") in cell[0]
             assert "without 80²" in cell[0]
 
 
@@ -397,7 +396,7 @@ def test_verdicts_without_80(study: dict) -> None:
             text = v["verdict"].iloc[0]
             if row["id"] == 4:  # needs 80^2
                 text = "cannot be judged"
-            assert f"without 80²: {text}" in cell["lines"]
+            assert cell["lines"][-1].endswith(f"without 80²: {text}")
 
 
 def test_answer_sentences_per_scheme(study: dict) -> None:
@@ -511,7 +510,7 @@ def test_why_the_error_stops_falling(study: dict) -> None:
     assert [r["group"] for r in rows if isinstance(r, dict)] == [
         "paper scheme, regular lattice", "tvf scheme, regular lattice"]
     assert [r[0]["text"] for r in rows[1:4]] == ["40²", "60²", "80²"]
-    assert "mostly bias" in " ".join(study["context"]["answer"]["schemes"][0]["sentences"])
+    assert "mostly bias" in " ".join(study["context"]["bias"]["sentences"])
 
 
 def test_captions_name_what_is_on_the_figures(study: dict) -> None:
@@ -563,9 +562,8 @@ def test_several_seeds_show_intervals(seeds3: dict) -> None:
     assert " ± " in random_40[col]["text"]
     regular = next(r for r in rows if r[0]["text"] == "regular")
     assert " ± " not in regular[col]["text"]  # one run: no interval
-    cells = [c for row in ctx["answer"]["matrix"] for c in row["cells"]]
-    assert all("3 seeds" in " ".join(c["lines"]) for c in cells)
-    assert "rests on one seed" not in seeds3["html"]
+    assert "3 seeds</b>\nper case" in seeds3["html"]
+    assert "One seed</b>" not in seeds3["html"]
 
 
 # ------------------------------------------------------------------------------ PDF
@@ -574,7 +572,7 @@ def test_pdf_sections_and_page_one(study: dict) -> None:
     text = " ".join(pages)
     for title in SECTION_TITLES.values():
         assert title in text
-    assert "one seed" in pages[0]
+    assert "One seed: each case is a single realisation" in pages[0]
     assert "seed spread" not in text
     assert "Under the paper's solver" in pages[0] and "transport-velocity" in pages[0]
     # the whole claims table is on page 2
@@ -584,7 +582,7 @@ def test_pdf_sections_and_page_one(study: dict) -> None:
 
 def test_pdf_of_three_seeds_says_seeds_on_page_one(seeds3: dict) -> None:
     pages = _pdf_pages(seeds3)
-    assert "3 seeds" in pages[0] and "one seed" not in pages[0]
+    assert "3 seeds" in pages[0] and "one seed" not in pages[0].lower()
     # mean ± interval makes the cells wide: the tables are split, none sticks out
     assert layout_problems(seeds3["context"]["layout"]) == []
 

@@ -257,7 +257,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      title: {description: report title, type: string, default: "Regular or random: the SPH initial particle distribution, reproduced"}
+      title: {description: report title, type: string, default: "Regular or random: what the SPH initial particle distribution changes"}
       significant_digits: {description: significant digits of numbers in tables, type: integer, minimum: 3, maximum: 6, default: 4}
       best_rules:
         description: "metric-name substring -> which value is best (min, max or absmin = closest to 0)"

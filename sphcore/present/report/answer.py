@@ -17,11 +17,10 @@ from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, c
 from sphcore.present.report.formatting import column_formatter
 from sphcore.present.report.health import _finite, _num2, health_sentence
 
-BIAS = "profile_bias_over_U"
-PROFILE_ERROR = "profile_rms_error_over_U"
 # the finest resolution a claim may be judged on without the doubtful runs
 DROPPED_N = 80
-# max |u|/U of the final state above which a run has a flaring particle
+
+
 def post_config(config: Mapping[str, Any]):
     """PostConfig from the configuration's postprocessing block (keys it knows only)."""
     from sphcore.post.config import PostConfig
@@ -125,7 +124,8 @@ def _log_spread(values: Sequence[float]) -> float:
 
 def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
                      affected: Sequence[int]) -> list[str]:
-    """Three or four plain sentences answering "regular or random?" for one scheme. Ranges
+    """Three plain sentences answering "regular or random?" for one scheme: the noise, the
+    field error, the runs' health (how the error falls with n is the bias section's). Ranges
     over n >= claim_min_n leave out the resolutions whose runs are artefacts and give those
     apart."""
     sub = groups[(groups["scheme"] == scheme) & (groups["start"] == "layout")]
@@ -172,34 +172,6 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
                "also separates the layouts")
         out.append(f"The field error (RMS over the common mask) {how}: "
                    f"{_ratio_sentence('error', err, where)}{aside('error', ERROR)}.")
-    parts = []
-    if 20 in ns and 40 in ns:
-        drop = _finite([_g(groups, scheme, d, 20, ERROR) / _g(groups, scheme, d, 40, ERROR)
-                        for d in ("regular", "pseudorandom", "random")])
-        if drop and min(drop) > 1:
-            parts.append(f"from 20² to 40² the error falls {times_range(drop)}")
-        elif drop:
-            parts.append(f"from 20² to 40² the error changes by a factor "
-                         f"{times_range([1 / x for x in drop if x > 0])}")
-    reg_err = [(n, _g(groups, scheme, "regular", n, ERROR)) for n in high]
-    reg_err = [(n, e) for n, e in reg_err if math.isfinite(e)]
-    if reg_err:
-        f = column_formatter([e for _, e in reg_err], 2)
-        parts.append(("then regular's is " if parts else "regular's error is ")
-                     + ", ".join(f(e) for _, e in reg_err) + " U at "
-                     + ", ".join(f"{n}²" for n, _ in reg_err))
-    text = ", ".join(parts)
-    fine = cfg.claim_fine_n if cfg.claim_fine_n in ns else (high[-1] if high else None)
-    bias = _g(groups, scheme, "regular", fine, BIAS) if fine else math.nan
-    nz = _g(groups, scheme, "regular", fine, NOISE) if fine else math.nan
-    if math.isfinite(bias) and math.isfinite(nz):
-        big, small = ("bias", "noise") if bias > nz else ("noise", "bias")
-        vals = {"bias": bias, "noise": nz}
-        what = ", the smooth fit against the reference" if big == "bias" else ""
-        text += (f"{': at' if text else 'At'} {fine}² its centreline error is mostly {big} "
-                 f"({_num2(vals[big])} U{what}), not {small} ({_num2(vals[small])} U)")
-    if text:
-        out.append(text[0].upper() + text[1:] + ".")
     out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance,
                                cfg.hot_speed))
     return out
@@ -210,15 +182,15 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
     if row is None:
         return {"verdict": "not judged", "badge": "none", "lines": []}
     verdict = str(row.get("verdict", "")).strip()
-    seeds = int(row.get("seeds", 1) or 1) if pd.notna(row.get("seeds", 1)) else 1
     holds = str(row.get("holds_at", "")).strip()
-    seeds_text = "one seed" if seeds <= 1 else f"{seeds} seeds"
-    lines = [f"{holds} · {seeds_text}" if holds else seeds_text]
+    # the seeds are said once, under the table; "k of m times" is explained there
+    line = holds.removeprefix("holds at ")
     if no80 is not None:
         v = str(no80.get("verdict", "")).strip()
         if cid == 4 and v == "undecided":
             v = "cannot be judged"
-        lines.append(f"without 80²: {v}")
+        line = f"{line} · without 80²: {v}" if line else f"without 80²: {v}"
+    lines = [line] if line else []
     return {"verdict": verdict, "badge": VERDICT_CLASSES.get(verdict, "none"), "lines": lines,
             "doubtful": doubtful}
 
@@ -253,6 +225,83 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
     return [f"At {fine}² the field error of the random start over the lattice's is "
             f"{listed(err, True)} (noise: {listed(noise, False)}): the layout weighs most on "
             f"the error under {most}, least under {least}."]
+
+
+def _names(schemes: Sequence[str]) -> str:
+    names = [SCHEME_IN_TEXT.get(s, s) for s in schemes]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def _pair(a: float, b: float) -> str:
+    """'0.0093 against 0.012': in one notation, with the digits that tell them apart."""
+    for digits in (2, 3, 4):
+        f = column_formatter([a, b], digits)
+        if f(a) != f(b):
+            break
+    return f"{f(a)} against {f(b)}"
+
+
+def _below_everywhere(groups: pd.DataFrame, scheme: str, ns: Sequence[int], low: int) -> bool:
+    """Pseudo-random's field error is below the lattice's at every n >= low."""
+    pairs = [(_g(groups, scheme, "pseudorandom", n, ERROR), _g(groups, scheme, "regular", n,
+                                                                ERROR)) for n in ns if n >= low]
+    pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
+    return bool(pairs) and all(a < b for a, b in pairs)
+
+
+def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequence[str],
+                cfg: Any) -> list[str]:
+    """The answer a reader can quote, in three sentences drawn from the verdicts and the
+    tables: where the layout orders the noise (claims 1 and 2), what a prepared random start
+    does to the field error against the lattice at the relaxed case's n, and under which
+    schemes the paper's recommendation (claim 6) holds."""
+    if claims is None or claims.empty:
+        return []
+
+    def verdict(s: str, cid: int) -> str:
+        r = _row(claims, s, cid)
+        return "" if r is None else str(r["verdict"])
+
+    out = []
+    ordered = [s for s in schemes if verdict(s, 1) == verdict(s, 2) == "reproduced"]
+    if ordered:
+        rest = [s for s in schemes if s not in ordered]
+        out.append(f"The initial layout orders the noise under {_names(ordered)}: the lattice "
+                   "is the least noisy start and the fully random one the noisiest"
+                   + (f" (under {_names(rest)} not on every comparison)." if rest else "."))
+    n = next(iter(sorted({int(x) for x in groups.loc[groups["start"] == "relaxed", "n"]})),
+             None) if "start" in groups else None
+    if n is not None:
+        better, worse = [], []
+        for s in schemes:
+            relaxed = _g(groups, s, "random", n, ERROR, relaxed=True)
+            regular = _g(groups, s, "regular", n, ERROR)
+            if math.isfinite(relaxed) and math.isfinite(regular):
+                (better if relaxed < regular else worse).append((s, relaxed, regular))
+        ns = sorted({int(x) for x in groups["n"]})
+        pseudo = [s for s in schemes if _below_everywhere(groups, s, ns, cfg.claim_min_n)]
+        also = (f"; under {_names(pseudo)} the pseudo-random start, too, has a lower field "
+                "error than the lattice at every n ≥ " + str(cfg.claim_min_n)) if pseudo else ""
+        if better:
+            vals = "; ".join(f"{_pair(a, b)} U under {SCHEME_IN_TEXT.get(s, s)}"
+                             for s, a, b in better)
+            out.append(f"The field error is another matter: a pre-relaxed random {n}² start "
+                       f"has a lower field error than the regular lattice ({vals}){also}.")
+        elif worse:
+            out.append(f"Even pre-relaxed, a random {n}² start keeps a larger field error than "
+                       f"the lattice under {_names([s for s, _, _ in worse])}{also}.")
+    best = [s for s in schemes if verdict(s, 6) == "reproduced"]
+    not_best = [s for s in schemes if verdict(s, 6) in ("not reproduced", "partly reproduced")]
+    held_counts = {s: int((claims.loc[claims["scheme"] == s, "verdict"] == "reproduced").sum())
+                   for s in schemes}
+    counts = ", ".join(f"{SCHEME_IN_TEXT.get(s, s)} {k}" for s, k in held_counts.items())
+    if best or not_best:
+        held = f"holds under {_names(best)}" if best else "holds under no scheme"
+        out.append(f"The paper's recommendation, a regular fine layout for the best overall "
+                   f"result, {held}"
+                   + (f" and not under {_names(not_best)}" if best and not_best else "")
+                   + f"; claims reproduced of six: {counts}.")
+    return out
 
 
 def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
@@ -296,6 +345,7 @@ def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
         "seeds" in claims and not claims.empty else []
     one_seed = bool(seeds) and max(seeds) <= 1
     return {
+        "bottom": bottom_line(groups, claims, schemes, cfg),
         "schemes": per_scheme,
         "together": together_sentences(groups, schemes, cfg),
         "matrix": matrix,

@@ -174,6 +174,11 @@ def gather(
         config = {**config, "postprocessing": {}}
         cfg = post_config(config)
 
+    if series_df is not None:
+        # one value per quantity: the claims' average over the last instants, everywhere
+        from sphcore.post.study_tables import quoted_metrics
+
+        metrics_df = quoted_metrics(metrics_df, series_df, cfg)
     groups = case_groups(metrics_df, summary_df, schemes)
     n_seeds = int(metrics_df["seed"].nunique()) if "seed" in metrics_df else 1
     timestep = timestep_section(config, schemes, resolutions)
