@@ -28,7 +28,13 @@ from sphcore.present.names import CAPTIONS, FIGURE_NAMES, FIGURE_SUBJECTS, HEADL
 from sphcore.present.report import provenance
 from sphcore.present.report.formatting import PRINT_WIDTH_MM, column_formatter, fmt
 from sphcore.present.report.page_layout import layout_problems, page_facts
-from sphcore.present.report.render import SECTION_TITLES, gather, pdf_document, render_report
+from sphcore.present.report.render import (
+    SECTION_TITLES,
+    gather,
+    pdf_document,
+    render_report,
+    section_titles,
+)
 from sphcore.study.config import SCHEMA_PATH, validate_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -382,7 +388,6 @@ def test_verdict_matrix_is_claims_by_schemes(study: dict) -> None:
             r = claims[(claims["scheme"] == s) & (claims["claim_id"] == cid)].iloc[0]
             assert cell[0].startswith(r["verdict"])
             assert r["holds_at"].removeprefix("holds at ") in cell[0]
-            assert "without 80²" in cell[0]
 
 
 def test_verdicts_without_80(study: dict) -> None:
@@ -396,7 +401,12 @@ def test_verdicts_without_80(study: dict) -> None:
             text = v["verdict"].iloc[0]
             if row["id"] == 4:  # needs 80^2
                 text = "cannot be judged"
-            assert cell["lines"][-1].endswith(f"without 80²: {text}")
+            # said where it changes the verdict, and only there
+            said = f"without 80²: {text}"
+            if text != cell["verdict"]:
+                assert cell["lines"][-1].endswith(said)
+            else:
+                assert "without 80²" not in " ".join(cell["lines"])
 
 
 def test_answer_sentences_per_scheme(study: dict) -> None:
@@ -451,8 +461,15 @@ def test_metrics_tables_split_and_marked(study: dict) -> None:
                     assert "relaxed" not in layout
     errors = study["context"]["tables"]["errors"]["tables"][0]
     col = errors["header"].index("RMS, common mask /U")
-    marks = [r for r in errors["rows"] if isinstance(r, list) and "best" in r[col]["cls"]]
-    assert len(marks) == len(SCHEMES)  # one best value per scheme
+    marked, scheme = [], None
+    for r in errors["rows"]:
+        if isinstance(r, dict):
+            scheme = r["group"].split()[0]
+        elif "best" in r[col]["cls"]:
+            marked.append((scheme, r[1]["text"]))
+    # a best value per scheme (ties all marked), never on paper's 80^2 artefact runs
+    assert {s for s, _ in marked} == set(SCHEMES)
+    assert ("paper", "80²") not in marked
 
 
 def test_noise_definition_box_and_masks(study: dict) -> None:
@@ -570,8 +587,10 @@ def test_several_seeds_show_intervals(seeds3: dict) -> None:
 def test_pdf_sections_and_page_one(study: dict) -> None:
     pages = _pdf_pages(study)
     text = " ".join(pages)
-    for title in SECTION_TITLES.values():
+    # no sensitivity runs: no placeholder section, the sections after it numbered on
+    for title in section_titles(("sensitivity",)).values():
         assert title in text
+    assert "Sensitivity: time step" not in text and "were not run for this report" in text
     assert "One seed: each case is a single realisation" in pages[0]
     assert "seed spread" not in text
     assert "Under the paper's solver" in pages[0] and "transport-velocity" in pages[0]
@@ -630,9 +649,11 @@ def test_no_text_below_7pt(layout: list) -> None:
         assert float(size) >= 7.0 * 96 / 72
 
 
-def test_claims_on_one_page(layout: list) -> None:
+def test_claims_table_starts_under_its_heading(layout: list) -> None:
+    """The claims table flows on from page 2, where its section starts (three schemes' 18
+    rows do not fit one page; a table held together would leave page 2 empty)."""
     pages = [f.number for f in layout if "table.claims-detail" in f.tables]
-    assert pages == [2]
+    assert pages and pages[0] == 2
 
 
 def test_pdf_shows_strips_not_animations(study: dict) -> None:
@@ -735,3 +756,18 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
                            "2 under a, 4 under b and 1.1 under c (noise: 10, 50 and 3)")
     assert text.endswith("weighs most on the error under b, least under c.")
     assert together_sentences(groups, ["a"], PostConfig()) == []  # one scheme: nothing to add
+
+
+def test_an_artefact_run_is_never_marked_best() -> None:
+    """The flaring pseudo-random 80^2 group has the lowest error of its scheme: the mark goes
+    to the lowest of the runs that can test a claim."""
+    from sphcore.present.report.tables import best_marks
+
+    groups = pd.DataFrame([
+        {"scheme": "paper", "distribution": d, "n": n, "relaxed": False, "start": "layout",
+         "complete": 1, "err": e}
+        for d, n, e in (("regular", 60, 0.040), ("pseudorandom", 60, 0.038),
+                        ("pseudorandom", 80, 0.020), ("random", 80, 0.090))])
+    assert best_marks(groups, "err", 40) == {2}
+    artefacts = {"paper": {("pseudorandom", 80, False), ("random", 80, False)}}
+    assert best_marks(groups, "err", 40, artefacts) == {1}

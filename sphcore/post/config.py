@@ -89,7 +89,8 @@ FIELDS_KEYS = ("grid_n", "average_last", "rel_floor", "kernel_sum_min", "band_ha
 CLAIM_KEYS = ("claim_min_n", "claim_fine_n", "claim_order_ratio", "claim_clear_ratio",
               "claim_worse_ratio", "claim_improvement", "spin_up_s", "claim_average_last",
               "steady_tolerance", "corner_radius", "hot_speed", "noise_floor_margin")
-FIGURE_KEYS = ("dpi",)
+# the figures quote the claims' last-instants mean (study_tables.quoted_metrics)
+FIGURE_KEYS = ("dpi", "claim_average_last")
 
 
 def config_subset(values: Mapping[str, Any] | None, keys: Iterable[str]) -> dict[str, Any]:

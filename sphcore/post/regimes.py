@@ -1,5 +1,5 @@
 """The regimes of a study side by side: the layout effect over time and one row per scheme and
-regime with the claims' verdicts, the effect at the end and how many runs are steady
+regime with the claims' verdicts, the effect as the claims quote it and how many runs are steady
 (docs/postprocessing.md, "Regimes").
 
 The layout effect at one instant is the random start's measure over the regular lattice's at
@@ -48,17 +48,35 @@ def _ratio(num: float, den: float) -> float:
     return float(num / den) if den > 0 and math.isfinite(num) else math.nan
 
 
-def regime_table(claims: pd.DataFrame, metrics: pd.DataFrame, effect: pd.DataFrame
-                 ) -> pd.DataFrame:
+def _quoted_ratio(series: pd.DataFrame, n: int, col: str, average_last: int) -> float:
+    """The random start's mean over the lattice's at n, each the mean over the complete runs
+    and the last ``average_last`` stored instants: the claims' convention (docs/
+    postprocessing.md, "One value per quantity")."""
+    keep = series[(series["start"] == "layout") & (series["status"] == "complete")
+                  & (series["n"] == n)]
+    last = sorted(int(k) for k in keep["instant"].unique())[-average_last:]
+    keep = keep[keep["instant"].isin(last)]
+    per_run = keep.groupby(["distribution", "case_id"])[col].mean()
+
+    def mean(dist: str) -> float:
+        v = per_run.loc[dist] if dist in per_run.index.get_level_values(0) else pd.Series([])
+        return float(v.mean()) if len(v) else math.nan
+
+    return _ratio(mean("random"), mean("regular"))
+
+
+def regime_table(claims: pd.DataFrame, metrics: pd.DataFrame, series: pd.DataFrame,
+                 average_last: int) -> pd.DataFrame:
     """One row per regime and scheme: Re, end time [s], each claim's verdict and the count
-    reproduced, the layout effect at the last stored instant at 60^2 and 80^2 (columns
-    noise_ratio_{n}_final, error_ratio_{n}_final), the runs that are steady at the end and
-    those that diverged."""
+    reproduced, the layout effect (random over regular) of the noise and the field error at
+    60^2 and 80^2 as the claims quote it, the mean over the last ``average_last`` stored
+    instants (columns noise_ratio_{n}, error_ratio_{n}), the runs that are steady at the end
+    and those that diverged."""
     rows = []
-    ns = quoted_resolutions(effect)
+    ns = quoted_resolutions(series[series["start"] == "layout"])
     for (regime, scheme), c in claims.groupby(["regime", "scheme"], sort=False):
         m = metrics[(metrics["regime"] == regime) & (metrics["scheme"] == scheme)]
-        e = effect[(effect["regime"] == regime) & (effect["scheme"] == scheme)]
+        mine = series[(series["regime"] == regime) & (series["scheme"] == scheme)]
         row = {"regime": regime, "reynolds": float(c["reynolds"].iloc[0]), "scheme": scheme,
                "t_end_s": float(m["final_time_s"].max()) if len(m) else math.nan}
         for r in c.itertuples():
@@ -66,9 +84,8 @@ def regime_table(claims: pd.DataFrame, metrics: pd.DataFrame, effect: pd.DataFra
         row["claims_reproduced"] = int((c["verdict"] == "reproduced").sum())
         row["claims"] = len(c)
         for n in ns:
-            last = e[e["n"] == n].sort_values("instant").tail(1)
-            for col in ("noise_ratio", "error_ratio"):
-                row[f"{col}_{n}_final"] = float(last[col].iloc[0]) if len(last) else math.nan
+            row[f"noise_ratio_{n}"] = _quoted_ratio(mine, n, NOISE, average_last)
+            row[f"error_ratio_{n}"] = _quoted_ratio(mine, n, ERROR, average_last)
         done = m[m["status"] == "complete"]
         row["steady_runs"] = int(done["steady"].astype(str).str.lower().eq("true").sum())
         row["complete_runs"] = len(done)

@@ -89,6 +89,7 @@ rule figures:
     input:
         fields=lambda w: [f"{case_dir(k)}/fields.h5" for k in keys_of(w.scheme, regime_of(w))],
         metrics="results/tables/metrics.csv",
+        series="results/tables/metrics_over_time.csv",
         profiles="results/tables/profiles.csv",
         reference=lambda w: f"{reference_dir(regime_of(w))}/stokes.h5",
         relax=lambda w: [

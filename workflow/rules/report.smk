@@ -100,6 +100,7 @@ if SEVERAL_REGIMES:
             length=config["physics"]["length"],
             lid_speed=config["physics"]["lid_speed"],
             dpi=config["postprocessing"]["dpi"],
+            average_last=config["postprocessing"]["claim_average_last"],
             code=source_hash(("post/regimes", "present")),
         priority: PRIORITY_CLOSING
         log:

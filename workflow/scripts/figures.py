@@ -15,6 +15,7 @@ from sphcore.post.config import PostConfig  # noqa: E402
 from sphcore.post.fields import read_fields  # noqa: E402
 from sphcore.post.interpolation import reference_grid  # noqa: E402
 from sphcore.post.metrics import history_curve  # noqa: E402
+from sphcore.post.study_tables import quoted_metrics  # noqa: E402
 from sphcore.post.tables import one_regime  # noqa: E402
 from sphcore.present.figures.assemble import save_figure, study_figures  # noqa: E402
 from sphcore.reference import load_reference  # noqa: E402
@@ -27,7 +28,9 @@ with step_logging(sm.log[0], f"figures {sm.wildcards.scheme}") as log:
     cases = [c for c in (read_fields(p) for p in sm.input.fields)
              if c.meta.get("status") == "complete" and c.meta.get("start") != "packed"]
     regime = getattr(sm.wildcards, "regime", None)  # a study of several regimes: this one's
-    metrics = one_regime(pd.read_csv(sm.input.metrics), regime)
+    # one value per quantity: the claims' mean over the last stored instants
+    metrics = quoted_metrics(one_regime(pd.read_csv(sm.input.metrics), regime),
+                             one_regime(pd.read_csv(sm.input.series), regime), config)
     # the paper's figures show its cases and the relaxed twin; packed starts have their own
     metrics = metrics[(metrics["scheme"] == sm.wildcards.scheme)
                       & (metrics.get("start", "layout") != "packed")]

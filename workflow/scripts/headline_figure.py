@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 
 import pandas as pd  # noqa: E402
 
+from sphcore.post.config import PostConfig, config_subset  # noqa: E402
+from sphcore.post.study_tables import quoted_metrics  # noqa: E402
 from sphcore.post.tables import one_regime  # noqa: E402
 from sphcore.present.figures.assemble import save_figure  # noqa: E402
 from sphcore.present.figures.extra import fig_over_time, fig_schemes  # noqa: E402
@@ -19,8 +21,11 @@ with step_logging(sm.log[0], "headline figures"):
     post = dict(sm.params.post)
     dpi = post.get("dpi", 200)
     regime = getattr(sm.wildcards, "regime", None)  # a study of several regimes: this one's
-    figures = {"fig_schemes": fig_schemes(one_regime(pd.read_csv(sm.input.metrics), regime)),
-               "fig_over_time": fig_over_time(one_regime(pd.read_csv(sm.input.series), regime),
-                                              spin_up_s=post.get("spin_up_s", 0.05))}
+    series = one_regime(pd.read_csv(sm.input.series), regime)
+    # one value per quantity: the claims' mean over the last stored instants
+    metrics = quoted_metrics(one_regime(pd.read_csv(sm.input.metrics), regime), series,
+                             PostConfig.from_dict(config_subset(post, ("claim_average_last",))))
+    figures = {"fig_schemes": fig_schemes(metrics),
+               "fig_over_time": fig_over_time(series, spin_up_s=post.get("spin_up_s", 0.05))}
     for name, fig in figures.items():
         save_figure(fig, [sm.output[f"{name}_png"], sm.output[f"{name}_pdf"]], dpi=dpi)

@@ -20,9 +20,10 @@ from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 with step_logging(sm.log[0], "regimes") as log:
-    effect = layout_effect_over_time(pd.read_csv(sm.input.series), float(sm.params.length),
-                                     float(sm.params.lid_speed))
-    table = regime_table(pd.read_csv(sm.input.claims), pd.read_csv(sm.input.metrics), effect)
+    series = pd.read_csv(sm.input.series)
+    effect = layout_effect_over_time(series, float(sm.params.length), float(sm.params.lid_speed))
+    table = regime_table(pd.read_csv(sm.input.claims), pd.read_csv(sm.input.metrics), series,
+                         int(sm.params.average_last))
     write_csv(table, sm.output.table)
     save_figure(fig_regimes(effect), [sm.output.png, sm.output.pdf], dpi=sm.params.dpi)
     out = Path(sm.output.html)
@@ -30,7 +31,8 @@ with step_logging(sm.log[0], "regimes") as log:
     pdf = getattr(sm.output, "report_pdf", None)
     if pdf is None:
         log.warning("no PDF of the opening report: %s", pdf_unavailable())
-    render_regimes_report(table, sm.output.png, sm.params.title, links, out, pdf)
+    render_regimes_report(table, sm.output.png, sm.params.title, links, out, pdf,
+                          int(sm.params.average_last))
     for row in table.itertuples():
         log.info("%s %s: %d of %d claims reproduced", row.regime, row.scheme,
                  row.claims_reproduced, row.claims)

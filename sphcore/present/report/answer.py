@@ -12,6 +12,7 @@ from typing import Any
 import pandas as pd
 
 from sphcore.post.run_health import Doubt, claim_cases, doubts, resting_claims
+from sphcore.post.verdicts import NOISE_FLOOR
 from sphcore.present.names import SCHEME_IN_TEXT, SCHEME_TITLES
 from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, claims_detail
 from sphcore.present.report.formatting import column_formatter
@@ -101,14 +102,16 @@ def _n_text(ns: Sequence[int], every: bool, low: int) -> str:
     return f"{ns[0]}²" if len(ns) == 1 else f"{ns[0]}²–{ns[-1]}²"
 
 
-def _ratio_sentence(kind: str, ratios: Mapping[str, Sequence[float]], where: str) -> str:
+def _ratio_sentence(kind: str, ratios: Mapping[str, Sequence[float]], where: str,
+                    bound: bool = False) -> str:
     """'at 40²–60² pseudo-random is 8.6–15× and random 18–33× as noisy as regular' and the
-    like (without 'at ...' when ``where`` is empty)."""
+    like (without 'at ...' when ``where`` is empty; '≥ 8.6–15×' when ``bound``)."""
     pr, ra = ratios["pseudorandom"], ratios["random"]
     at = f"at {where} " if where else ""
     if kind == "noise":
-        return (f"{at}pseudo-random is {times_range(pr)} and random "
-                f"{times_range(ra)} as noisy as regular")
+        ge = "≥\u00a0" if bound else ""
+        return (f"{at}pseudo-random is {ge}{times_range(pr)} and random "
+                f"{ge}{times_range(ra)} as noisy as regular")
     flat = _finite([*pr, *ra])
     if flat and (max(flat) > 2 or min(flat) < 0.5):
         return (f"{at}pseudo-random has {times_range(pr)} and random "
@@ -148,7 +151,7 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
         pr, ra = r["pseudorandom"], r["random"]
         big = kind == "noise" or any(x > 2 or x < 0.5 for x in _finite([*pr, *ra]))
         text = (lambda v: times_range(v)) if big else percent_range
-        return (f"; at {', '.join(f'{n}²' for n in odd)}, where the runs are artefacts, "
+        return (f"; at {', '.join(f'{n}²' for n in odd)} (artefact runs) "
                 f"{text(pr)} and {text(ra)}")
 
     where = _n_text(clean, clean == high, cfg.claim_min_n)
@@ -159,8 +162,16 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
             "barely separates the layouts" if _log_spread(flat) < math.log(1.25)
             else "separates the layouts somewhat")
         reg = _finite([_g(groups, scheme, "regular", n, NOISE) for n in clean])
-        level = f" ({range_text(reg)} U)" if reg else ""
-        out.append(f"Centreline noise {verb}: {_ratio_sentence('noise', noise, where)}"
+        # a lattice noise at its measurement floor makes the ratios lower bounds (post.verdicts)
+        floored = [n for n in clean if _g(groups, scheme, "regular", n, NOISE)
+                   <= cfg.noise_floor_margin * _g(groups, scheme, "regular", n, NOISE_FLOOR)]
+        at = ""
+        if floored:
+            at = (", at its measurement floor" + ("" if floored == clean else " at "
+                                                 + ", ".join(f"{n}²" for n in floored)))
+        level = f" ({range_text(reg)} U{at})" if reg else ""
+        out.append(f"Centreline noise {verb}: "
+                   f"{_ratio_sentence('noise', noise, where, bound=bool(floored))}"
                    f"{level}{aside('noise', NOISE)}.")
     err = ratios(ERROR, clean)
     flat_e = _finite(err["pseudorandom"] + err["random"])
@@ -170,7 +181,7 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
         how = ("differs far less" if spread < math.log(1.25) else
                "separates them less" if spread < 0.5 * noise_min else
                "also separates the layouts")
-        out.append(f"The field error (RMS over the common mask) {how}: "
+        out.append(f"The field error {how}: "
                    f"{_ratio_sentence('error', err, where)}{aside('error', ERROR)}.")
     out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance,
                                cfg.hot_speed))
@@ -189,7 +200,8 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
         v = str(no80.get("verdict", "")).strip()
         if cid == 4 and v == "undecided":
             v = "cannot be judged"
-        line = f"{line} · without 80²: {v}" if line else f"without 80²: {v}"
+        if v != verdict:  # said only where leaving out the 80² runs changes the verdict
+            line = f"{line} · without 80²: {v}" if line else f"without 80²: {v}"
     lines = [line] if line else []
     return {"verdict": verdict, "badge": VERDICT_CLASSES.get(verdict, "none"), "lines": lines,
             "doubtful": doubtful}
@@ -227,9 +239,11 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
             f"the error under {most}, least under {least}."]
 
 
-def _names(schemes: Sequence[str]) -> str:
-    names = [SCHEME_IN_TEXT.get(s, s) for s in schemes]
-    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+def _names(schemes: Sequence[str], conjunction: str = "and") -> str:
+    """'paper, tvf and delta': the scheme names as the verdict table heads them."""
+    names = list(schemes)
+    return names[0] if len(names) == 1 else (", ".join(names[:-1]) + f" {conjunction} "
+                                             + names[-1])
 
 
 def _pair(a: float, b: float) -> str:
@@ -283,7 +297,7 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
         also = (f"; under {_names(pseudo)} the pseudo-random start, too, has a lower field "
                 "error than the lattice at every n ≥ " + str(cfg.claim_min_n)) if pseudo else ""
         if better:
-            vals = "; ".join(f"{_pair(a, b)} U under {SCHEME_IN_TEXT.get(s, s)}"
+            vals = "; ".join(f"{_pair(a, b)} U under {s}"
                              for s, a, b in better)
             out.append(f"The field error is another matter: a pre-relaxed random {n}² start "
                        f"has a lower field error than the regular lattice ({vals}){also}.")
@@ -294,12 +308,12 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
     not_best = [s for s in schemes if verdict(s, 6) in ("not reproduced", "partly reproduced")]
     held_counts = {s: int((claims.loc[claims["scheme"] == s, "verdict"] == "reproduced").sum())
                    for s in schemes}
-    counts = ", ".join(f"{SCHEME_IN_TEXT.get(s, s)} {k}" for s, k in held_counts.items())
+    counts = ", ".join(f"{s} {k}" for s, k in held_counts.items())
     if best or not_best:
         held = f"holds under {_names(best)}" if best else "holds under no scheme"
         out.append(f"The paper's recommendation, a regular fine layout for the best overall "
                    f"result, {held}"
-                   + (f" and not under {_names(not_best)}" if best and not_best else "")
+                   + (f" and not under {_names(not_best, 'or')}" if best and not_best else "")
                    + f"; claims reproduced of six: {counts}.")
     return out
 

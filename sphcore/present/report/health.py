@@ -68,6 +68,5 @@ def health_sentence(doubt: Doubt, affected: Sequence[int], groups: pd.DataFrame,
     elif doubt.unsteady:
         count = f"none of the {doubt.runs} runs is" if steady == 0 else \
             f"only {steady} of the {doubt.runs} runs {'is' if steady == 1 else 'are'}"
-        s += (f"; {count} steady at the end (kinetic energy or error still changing by "
-              f"{tolerance:.0%} or more over the last third), hence the verdicts over time")
+        s += f"; {count} steady at the end"
     return s[0].upper() + s[1:] + " (section 4)."

@@ -56,11 +56,11 @@ def answer_sentence(row: Mapping[str, Any]) -> str:
             f"answer of the paper {holds} (lattice least noisy: {SHORT[verdicts[0]]}; random "
             f"noisiest: {SHORT[verdicts[1]]}; a regular fine layout best: "
             f"{SHORT[verdicts[2]]}; {row['claims_reproduced']} of {row['claims']} claims "
-            f"reproduced). At the last stored instant the random start is "
-            f"{_x(row[f'noise_ratio_{fine}_final'])} as noisy as the lattice at {fine}² "
-            f"({_x(row[f'noise_ratio_{coarse}_final'])} at {coarse}²) and its field error "
-            f"{_x(row[f'error_ratio_{fine}_final'])} the lattice's "
-            f"({_x(row[f'error_ratio_{coarse}_final'])} at {coarse}²); {steady}.")
+            f"reproduced). Over the last stored instants the random start is "
+            f"{_x(row[f'noise_ratio_{fine}'])} as noisy as the lattice at {fine}² "
+            f"({_x(row[f'noise_ratio_{coarse}'])} at {coarse}²) and its field error "
+            f"{_x(row[f'error_ratio_{fine}'])} the lattice's "
+            f"({_x(row[f'error_ratio_{coarse}'])} at {coarse}²); {steady}.")
 
 
 def _table(table: pd.DataFrame) -> dict[str, Any]:
@@ -75,8 +75,8 @@ def _table(table: pd.DataFrame) -> dict[str, Any]:
                      {"text": f"{r['reynolds']:g}", "cls": ""},
                      {"text": f"{r['t_end_s']:.3g}", "cls": ""},
                      *[{"text": v, "cls": v} for v in verdicts],
-                     {"text": " / ".join(_x(r[f"noise_ratio_{n}_final"]) for n in ns), "cls": ""},
-                     {"text": " / ".join(_x(r[f"error_ratio_{n}_final"]) for n in ns), "cls": ""},
+                     {"text": " / ".join(_x(r[f"noise_ratio_{n}"]) for n in ns), "cls": ""},
+                     {"text": " / ".join(_x(r[f"error_ratio_{n}"]) for n in ns), "cls": ""},
                      {"text": f"{r['steady_runs']} of {r['complete_runs']}", "cls": ""},
                      {"text": str(r["diverged_runs"]), "cls": ""}])
     return {"header": header, "rows": rows, "cls": "regimes"}
@@ -84,7 +84,7 @@ def _table(table: pd.DataFrame) -> dict[str, Any]:
 
 def render_regimes_report(table: pd.DataFrame, figure_png: str | Path, title: str,
                           reports: Mapping[str, str], out_html: str | Path,
-                          out_pdf: str | Path | None) -> dict[str, Any]:
+                          out_pdf: str | Path | None, average_last: int = 3) -> dict[str, Any]:
     """Write the opening report (HTML, and the PDF unless ``out_pdf`` is None) of a study of
     several regimes; ``reports``: regime name -> its report's path relative to ``out_html``."""
     by_regime = []
@@ -93,6 +93,7 @@ def render_regimes_report(table: pd.DataFrame, figure_png: str | Path, title: st
                           "link": reports.get(regime, ""),
                           "sentences": [answer_sentence(r) for r in sub.to_dict("records")]})
     context = {"title": title, "regimes": by_regime, "table": _table(table),
+               "average_last": average_last,
                "figure": embed_png(figure_png)}
     if out_pdf is not None:
         write_pdf(render_html(context, TEMPLATE, medium="print"), out_pdf,

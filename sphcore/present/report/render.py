@@ -52,20 +52,31 @@ DEFAULT_TEMPLATE = ROOT / "workflow" / "report" / "summary.html.j2"
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
 
-SECTION_TITLES = {
-    "answer": "1 Regular or random? The answer per scheme",
-    "claims": "2 The claims in detail",
-    "headline": "3 The answer in figures",
-    "doubts": "4 Doubtful runs: the 80² artefacts and run health",
-    "metrics": "5 Errors and noise",
-    "schemes": "6 The schemes and the study",
-    "reference": "7 Reference solution",
-    "figures": "8 The paper's figures, per scheme",
-    "relaxation": "9 Pre-relaxation and packed starts",
-    "sensitivity": "10 Sensitivity: time step and sound speed",
-    "performance": "11 Performance",
-    "appendix": "A Provenance and configuration",
+SECTION_NAMES = {
+    "answer": "Regular or random? The answer per scheme",
+    "claims": "The claims in detail",
+    "headline": "The answer in figures",
+    "doubts": "Doubtful runs: the 80² artefacts and run health",
+    "metrics": "Errors and noise",
+    "schemes": "The schemes and the study",
+    "reference": "Reference solution",
+    "figures": "The paper's figures, per scheme",
+    "relaxation": "Pre-relaxation and packed starts",
+    "sensitivity": "Sensitivity: time step and sound speed",
+    "performance": "Performance",
+    "appendix": "Provenance and configuration",
 }
+
+
+def section_titles(absent: Sequence[str] = ()) -> dict[str, str]:
+    """The report's section titles, numbered in order without the ``absent`` ones (a study
+    without sensitivity runs has no sensitivity section); the appendix is 'A'."""
+    keys = [k for k in SECTION_NAMES if k not in absent]
+    return {k: f"{'A' if k == 'appendix' else i} {SECTION_NAMES[k]}"
+            for i, k in enumerate(keys, start=1)}
+
+
+SECTION_TITLES = section_titles()
 
 
 def report_options(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -187,8 +198,11 @@ def gather(
         notes.append("Without the metrics over time the claims cannot be re-judged without "
                      "the 80² runs.")
     answer = answer_section(groups, claims_df, no80, parts_df, schemes, config, timestep)
+    # an artefact run is never the "best" of a column
+    artefacts = {s["scheme"]: s["doubt"].groups for s in answer["schemes"]}
     tables = {name: metrics_table(groups, name, schemes, claim_min_n=cfg.claim_min_n,
-                                  steady_tolerance=cfg.steady_tolerance, digits=digits)
+                                  steady_tolerance=cfg.steady_tolerance, digits=digits,
+                                  artefacts=artefacts)
               for name in ("errors", "noise", "health")}
     relaxation = relaxation_section(relax_files, groups, config, digits, notes)
     strip_n = 60 if 60 in resolutions else max(resolutions)
@@ -196,10 +210,11 @@ def gather(
     figures_ctx = figures_section(figures, opts["captions"], schemes, notes, n_seeds,
                                   _animations(animations), strip_n)
     numbers = {f["name"]: f["number"] for f in figures_ctx["per_scheme"]}
+    sensitivity_ctx = sensitivity_section(sensitivity, notes)
     context = {
         "title": opts["title"],
         "date": _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z"),
-        "sections": SECTION_TITLES,
+        "sections": section_titles(() if sensitivity_ctx else ("sensitivity",)),
         "schemes": schemes,
         "answer": answer,
         "post": cfg.to_dict(),
@@ -217,7 +232,7 @@ def gather(
         "bias": bias_context(groups, schemes, cfg),
         "n_seeds": n_seeds,
         "relaxation": relaxation,
-        "sensitivity": sensitivity_section(sensitivity, notes),
+        "sensitivity": sensitivity_ctx,
         "performance": performance_section(metrics_df, schemes, benchmarks_dir),
         "provenance": provenance_section(config, config_files, repo_dir,
                                          annotated_yaml(config, schema) if config else None,

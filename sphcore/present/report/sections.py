@@ -49,6 +49,15 @@ NAVIER_STOKES_DIFFERENCE = 2e-3
 PAPER_FIGURE_NUMBERS = {name: k for k, name in enumerate(MAIN_FIGURES, start=1)}
 # tallest printed panel of a stacked pair of per-scheme figures [mm]: two and a caption fit
 PAIR_HEIGHT_MM = 112.0
+# an A4 page's text height (summary.css margins 14 and 15 mm) and what a figure's caption and
+# each panel's label take of it [mm]: k stacked panels share what is left
+TEXT_HEIGHT_MM, CAPTION_MM, PANEL_LABEL_MM = 268.0, 24.0, 8.0
+
+
+def stacked_height_mm(panels: int) -> float:
+    """Tallest printed panel [mm] when ``panels`` per-scheme panels stack on one page."""
+    share = (TEXT_HEIGHT_MM - CAPTION_MM) / max(panels, 1) - PANEL_LABEL_MM
+    return min(PAIR_HEIGHT_MM, share)
 
 
 def reference_section(summary_path: PathLike | None, digits: int, notes: list[str],
@@ -209,8 +218,9 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
             if entry["src"]:
                 size = png_size(figures[key])
                 sizes.append(size)
-                # stacked pairs: each panel at most PAIR_HEIGHT_MM tall, so both fit a page
-                entry["print_width"] = print_width(size, max_height_mm=PAIR_HEIGHT_MM)
+                # stacked panels: each short enough that all of a figure's fit one page
+                entry["print_width"] = print_width(size,
+                                                   max_height_mm=stacked_height_mm(len(schemes)))
             panels.append(entry)
         # portrait figures (the 4 x 3 grids) print side by side, the others stacked
         side = len(schemes) > 1 and bool(sizes) and all(h >= 1.05 * w for w, h in sizes)

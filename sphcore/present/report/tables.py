@@ -5,7 +5,7 @@ over the cases the claims use, columns that never vary dropped, wide tables spli
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -59,13 +59,16 @@ NOISE_COLUMNS = (
 HEALTH_COLUMNS = (
     Col("max_speed_over_U", "max speed, final state /U", flag="speed"),
     Col("steady", "steady", flag="steady"),
-    Col("kinetic_energy_change_last_third", "KE change, last third", flag="change",
+    # the change from 2/3 of the end time to the end, over the value at the end
+    Col("kinetic_energy_change_last_third", "KE change, last third, of the end value",
+        flag="change", percent=True),
+    Col("error_change_last_third", "error change, last third, of the end value", flag="change",
         percent=True),
-    Col("error_change_last_third", "error change, last third", flag="change", percent=True),
     Col("kinetic_energy_drift_last10pct", "KE drift, last 10 %", percent=True),
     Col("min_distance_over_spacing", "min distance, final /Δ"),
     Col("history_min_distance_over_spacing", "min distance, whole run /Δ"),
-    Col("masked_fraction", "grid share masked (Shepard sum)", percent=True),
+    Col("masked_fraction", "grid share masked in this run's final state (Shepard sum)",
+        percent=True),
     Col("steps_done", "steps"),
     Col("status", "status"),
 )
@@ -186,14 +189,22 @@ def _varies(values: pd.Series) -> bool:
     return v.nunique() > 1
 
 
-def best_marks(groups: pd.DataFrame, column: str, claim_min_n: int) -> set[int]:
+def best_marks(groups: pd.DataFrame, column: str, claim_min_n: int,
+               artefacts: Mapping[str, set] | None = None) -> set[int]:
     """Row positions of the lowest mean of ``column`` per scheme among the groups the claims
-    use: unrelaxed, n >= claim_min_n, at least one complete run (ties all win)."""
+    use: unrelaxed, n >= claim_min_n, at least one complete run, not an artefact group
+    (``artefacts``: scheme -> (distribution, n, relaxed) keys, run_health.doubts); ties all
+    win."""
     out: set[int] = set()
     if column not in groups:
         return out
     eligible = groups[plain_cases(groups) & (groups["n"] >= claim_min_n)
                       & (groups["complete"] > 0)]
+    if artefacts:
+        bad = [(str(r["distribution"]), int(r["n"]), False) in artefacts.get(str(r["scheme"]),
+                                                                          set())
+               for _, r in eligible.iterrows()]
+        eligible = eligible[~np.array(bad, dtype=bool)] if len(eligible) else eligible
     for _, sub in eligible.groupby("scheme", sort=False):
         v = pd.to_numeric(sub[column], errors="coerce")
         v = v[np.isfinite(v)]
@@ -231,7 +242,8 @@ def _interval_text(mean_text: str, row: pd.Series, key: str, f: Any) -> str:
 
 def metrics_table(groups: pd.DataFrame, name: str, schemes: Sequence[str], *,
                   claim_min_n: int, steady_tolerance: float = 0.05,
-                  digits: int = 3) -> dict[str, Any]:
+                  digits: int = 3, artefacts: Mapping[str, set] | None = None
+                  ) -> dict[str, Any]:
     """One of the three metrics tables (``name``: errors, noise, health) as template data:
     ``tables`` (one or more when the columns had to be split to fit the text width),
     ``dropped`` (columns that never vary, with their one value), ``marked`` (headers with
@@ -254,7 +266,7 @@ def metrics_table(groups: pd.DataFrame, name: str, schemes: Sequence[str], *,
         keep.append(c)
     formatters = {c.key: (_percent if c.percent else column_formatter(groups[c.key], digits))
                   for c in keep if c.key not in ("steady", "status")}
-    marks = {c.key: best_marks(groups, c.key, claim_min_n) for c in keep if c.best}
+    marks = {c.key: best_marks(groups, c.key, claim_min_n, artefacts) for c in keep if c.best}
     id_header = ["layout", "n"] + (["runs"] if several else [])
     header = id_header + [c.label for c in keep]
     body: list[Any] = []
