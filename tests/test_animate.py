@@ -138,9 +138,9 @@ def test_strip_has_one_row_per_run_and_the_expected_pixel_size(runs, tmp_path):
                          instants=3, dpi=50, panel=1.0)
     with Image.open(out) as im:
         assert im.format == "PNG"
-        # (0.9 + 3 * (1.0 + 0.2) + 1.1) x (0.55 + 2 * (1.0 + 0.35) + 0.15) in at 50 dpi
-        assert im.size == (280, 170)
-    assert An.pixel_size(An.strip_inches(2, 3, 1.0), 50) == (280, 170)
+        # (1.3 + 3 * (1.0 + 0.2) + 1.5) x (0.75 + 2 * (1.0 + 0.4) + 0.15) in at 50 dpi
+        assert im.size == (320, 185)
+    assert An.pixel_size(An.strip_inches(2, 3, 1.0), 50) == (320, 185)
 
 
 def test_strip_instants_are_start_middles_and_end():
@@ -207,4 +207,4 @@ def test_workflow_script_writes_a_strip_of_several_runs(runs, tmp_path, monkeypa
         log=[str(tmp_path / "s.log")], wildcards=_Named(scheme="paper"))
     runpy.run_path(str(SCRIPTS / "animate.py"), init_globals={"snakemake": sm})
     with Image.open(tmp_path / "strip.png") as im:
-        assert im.size == (120, 100)  # (0.9 + 2 * 2.0 + 1.1) x (0.55 + 2 * 2.15 + 0.15) in
+        assert im.size == (116, 86)  # (1.3 + 2 * 1.5 + 1.5) x (0.75 + 2 * 1.7 + 0.15) in

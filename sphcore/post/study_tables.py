@@ -16,6 +16,7 @@ from sphcore.post.metrics import read_metrics, sort_cases
 from sphcore.post.run_health import doubts
 from sphcore.post.statistics import mean_interval, wilson_interval
 from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
+from sphcore.post.tables import table_bool
 from sphcore.post.verdicts import evaluate_per_scheme, runs_for_claims, select
 
 COMMON = "common_rms_error_over_U"
@@ -154,6 +155,10 @@ def build_tables(metrics_paths: Sequence[str | Path], series_paths: Sequence[str
     metrics = final_metrics(metrics, series, cfg)
     metrics = metrics.assign(common_mask_share=metrics["scheme"].map(shares))
     artefacts = artefact_groups(metrics, viscous_ratio or {}, cfg)
+    # each run says whether its case group is an artefact group (the figures mark those)
+    metrics = metrics.assign(artefact=[
+        (str(r.distribution), int(r.n), table_bool(r.relaxed)) in artefacts.get(str(r.scheme), ())
+        for r in metrics.itertuples()])
     claims, parts, over_time = evaluate_per_scheme(series, cfg, artefacts)
     return {"metrics": metrics, "metrics_over_time": series,
             "metrics_summary": seed_summary(quoted_metrics(metrics, series, cfg)),

@@ -277,10 +277,12 @@ def strip_instants(count: int, instants: int = 4) -> list[int]:
     return [int(i) for i in np.unique(picks)]
 
 
-_STRIP = {"left": 0.9, "right": 1.1, "bottom": 0.55, "top": 0.15, "gap": 0.2, "head": 0.35}
+# margins [in] of a frame strip, wide enough for its 12-13 pt labels: printed in the PDF at about
+# half size, they stay at 7 pt or more
+_STRIP = {"left": 1.3, "right": 1.5, "bottom": 0.75, "top": 0.15, "gap": 0.2, "head": 0.4}
 
 
-def strip_inches(rows: int, instants: int = 4, panel: float = 1.8) -> tuple[float, float]:
+def strip_inches(rows: int, instants: int = 4, panel: float = 1.3) -> tuple[float, float]:
     """Size (width, height) [in] of a frame_strip figure of ``rows`` runs and ``instants``
     columns of ``panel``-inch square panels; pixel_size of it and the dpi gives the PNG's."""
     g = _STRIP
@@ -290,7 +292,7 @@ def strip_inches(rows: int, instants: int = 4, panel: float = 1.8) -> tuple[floa
 
 def frame_strip(runs: Sequence[str | Path | RunData], out_png: str | Path,
                 colour_by: str = "row", instants: int = 4, dpi: int = 150,
-                panel: float = 1.8) -> Path:
+                panel: float = 1.3) -> Path:
     """A static PNG of the particles for the report, where an animation cannot play: one row
     per run (a path or RunData), one column per instant (start, middles, end; strip_instants),
     ``panel`` inches square panels, pixel_size(strip_inches(...), dpi) pixels. Row colours are
@@ -317,19 +319,19 @@ def frame_strip(runs: Sequence[str | Path | RunData], out_png: str | Path,
             ax = fig.add_axes((x0 / w, y0 / h, panel / w, panel / h))
             last = i == rows - 1
             _square_axes(ax, length, xlabel=False, ylabel=False)
-            ax.tick_params(labelleft=j == 0, labelbottom=last, labelsize=7)
+            ax.tick_params(labelleft=j == 0, labelbottom=last, labelsize=12)
             if last:
-                ax.set_xlabel(f"x / L (L = {length * 1e3:g} mm)", fontsize=8)
+                ax.set_xlabel(f"x / L (L = {length * 1e3:g} mm)", fontsize=13)
             if j == 0:
-                ax.set_ylabel(f"{_run_label(run)}\nvertical position y / L", fontsize=8)
+                ax.set_ylabel(f"{_run_label(run)}\nvertical position y / L", fontsize=13)
             if j >= len(picks):
-                ax.set_title("(no further snapshot)", fontsize=7, color="0.4")
+                ax.set_title("(no further snapshot)", fontsize=12, color="0.4")
                 continue
             frame = frames[picks[j]]
             if colour_by == "row":
                 frame = Frame(frame.step, frame.time, frame.x, frame.value / max(n - 1, 1))
             artist = _draw_particles(ax, run, frame, cmap, norm, panel)
-            ax.set_title(_time_text(frame.time), fontsize=8)
+            ax.set_title(_time_text(frame.time), fontsize=13)
     if artist is not None:
         cax = fig.add_axes(((w - g["right"] + 0.15) / w, g["bottom"] / h, 0.12 / w,
                             panel / h))
@@ -337,8 +339,8 @@ def frame_strip(runs: Sequence[str | Path | RunData], out_png: str | Path,
         label = {"row": "initial row (0 = bottom, 1 = top)",
                  "stripes": f"initial rows in {STRIPE_BANDS} bands",
                  "speed": "speed |v| / U (U = lid speed)"}[colour_by]
-        bar.set_label(label, fontsize=8)
-        bar.ax.tick_params(labelsize=7)
+        bar.set_label(label, fontsize=13)
+        bar.ax.tick_params(labelsize=12)
         if colour_by == "stripes":
             bar.set_ticks([])
     write_atomically(out_png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))

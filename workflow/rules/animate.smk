@@ -50,7 +50,7 @@ rule animation_strip:
     params:
         colour_by=ANIMATION["colour_by"],
         instants=4,
-        strip_dpi=120,
+        strip_dpi=160,
         code=ANIMATE_HASH,
     log:
         f"logs/animate/{RD}{{scheme}}/strip.log",

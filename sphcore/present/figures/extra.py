@@ -64,7 +64,8 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
 
 # metric column, panel title, y-axis label in words (dimensionless: divided by U)
 CONVERGENCE_METRICS = (
-    ("rms_abs_error_over_U", "field RMS of e_abs", "RMS speed error / U"),
+    ("rms_abs_error_over_U", "field RMS of e_abs (Shepard mask)",
+     "RMS of |s_SPH − s_ref| / U (s the speed)"),
     ("v_horizontal_rms_error_over_U", "RMS error of v/U on y = L/2",
      "RMS error of v on the horizontal centreline / U"),
     ("u_vertical_rms_error_over_U", "RMS error of u/U on x = L/2",
@@ -75,7 +76,8 @@ CONVERGENCE_METRICS = (
 def fig_convergence(metrics: pd.DataFrame,
                     distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
     """Errors against n (log-log) per distribution, mean ± std over seeds, the fitted slope
-    of log(error) against log(n) in the legend. ``metrics``: one row per case."""
+    of log(error) against log(n) in the legend, fitted without the runs of artefact groups
+    (the ``artefact`` column; drawn as open markers). ``metrics``: one row per case."""
     fig, axes = _grid_figure(1, len(CONVERGENCE_METRICS), panel=3.0)
     base = metrics[~metrics["relaxed"].astype(bool)] if not metrics.empty else metrics
     for j, (metric, title, axis_label) in enumerate(CONVERGENCE_METRICS):
@@ -87,11 +89,18 @@ def fig_convergence(metrics: pd.DataFrame,
                 continue
             g = sub.groupby("n")[metric].agg(["mean", "std"]).reset_index()
             positive |= bool((g["mean"] > 0).any())
-            slope = loglog_slope(sub["n"], sub[metric])
+            odd = sub["artefact"].astype(str).str.lower().eq("true") if "artefact" in sub \
+                else pd.Series(False, index=sub.index)
+            sound = sub[~odd]
+            slope = loglog_slope(sound["n"], sound[metric])
             label = f"{ABBREV.get(d, d)} (slope {slope:.2f})" if math.isfinite(slope) \
                 else ABBREV.get(d, d)
             ax.errorbar(g["n"], g["mean"], yerr=g["std"].fillna(0.0), marker="o", ms=4,
                         capsize=2, color=COLOURS.get(d, "0.3"), label=label)
+            bad = g[g["n"].isin(set(sub.loc[odd, "n"]))]
+            if len(bad):
+                ax.plot(bad["n"], bad["mean"], ls="none", marker="o", ms=6, zorder=3,
+                        markerfacecolor="white", markeredgecolor=COLOURS.get(d, "0.3"))
             drawn = True
         if not drawn:
             _note(ax, "no cases")
@@ -201,8 +210,10 @@ def fig_reference(grid: np.ndarray, u: np.ndarray, v: np.ndarray,
     return fig
 
 
-HEADLINE_METRICS = (("rms_abs_error_over_U", "field error, RMS of the speed error / U"),
+HEADLINE_METRICS = (("common_rms_error_over_U",
+                     "field error: RMS of |s_SPH − s_ref| / U\n(s the speed; common mask)"),
                     ("profile_noise_over_U", "centreline noise / U"))
+NOISE_FLOOR = "profile_noise_floor_over_U"
 
 
 def _label_scheme_panel(ax: Any, i: int, j: int, rows: int, scheme: str, xlabel: str,
@@ -219,39 +230,67 @@ def _label_scheme_panel(ax: Any, i: int, j: int, rows: int, scheme: str, xlabel:
 
 
 def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTIONS) -> Figure:
-    """The study's answer in one figure: field error (top) and centreline noise (bottom)
-    against n for each layout, one column per scheme, shared y-axes per row; mean with the
-    min-max range over seeds as error bars. Relaxed twins and diverged runs are left out."""
+    """The study's answer in one figure: field error on the common mask (top) and centreline
+    noise (bottom) against n for each layout, one column per scheme, shared y-axes per row;
+    with several seeds the mean and the min-max range as error bars. Runs of an artefact
+    group (the ``artefact`` column) are open markers; the bottom row shows the noise's
+    measurement floor (the fit on the reference) as a grey dashed line. Relaxed twins and
+    diverged runs are left out."""
+    from matplotlib.lines import Line2D
+
     base = metrics[(~metrics["relaxed"].astype(bool)) & (metrics["status"] == "complete")]
     if "start" in base:
         base = base[base["start"] == "layout"]
-    schemes = list(dict.fromkeys(base["scheme"])) or [""]
+    schemes = _registry_order(dict.fromkeys(base["scheme"])) or [""]
     fig, axes = _grid_figure(len(HEADLINE_METRICS), len(schemes), panel=3.2)
+    several = bool(len(base)) and int(base.groupby(["scheme", "distribution", "n"]).size()
+                                       .max()) > 1
+    flagged = base["artefact"].astype(str).str.lower().eq("true") if "artefact" in base \
+        else pd.Series(False, index=base.index)
+    ns = sorted({int(n) for n in base["n"]})
     for i, (metric, label) in enumerate(HEADLINE_METRICS):
         for j, scheme in enumerate(schemes):
             ax = axes[i, j]
             sub = base[base["scheme"] == scheme]
             for d in distributions:
-                g = sub[sub["distribution"] == d].groupby("n")[metric].agg(["mean", "min",
-                                                                             "max"])
+                mine = sub[sub["distribution"] == d]
+                if metric not in mine:
+                    continue
+                g = mine.groupby("n")[metric].agg(["mean", "min", "max"])
                 if g.empty:
                     continue
-                err = np.vstack([g["mean"] - g["min"], g["max"] - g["mean"]])
-                ax.errorbar(g.index, g["mean"], yerr=err, marker="o", ms=4, capsize=2,
-                            color=COLOURS.get(d, "0.3"), label=NAMES.get(d, d))
+                colour = COLOURS.get(d, "0.3")
+                if several:
+                    err = np.vstack([g["mean"] - g["min"], g["max"] - g["mean"]])
+                    ax.errorbar(g.index, g["mean"], yerr=err, marker="o", ms=4, capsize=2,
+                                color=colour)
+                else:
+                    ax.plot(g.index, g["mean"], marker="o", ms=4, color=colour)
+                odd = sorted({int(n) for n in mine.loc[flagged[mine.index], "n"]})
+                if odd:
+                    ax.plot(odd, g.loc[odd, "mean"], ls="none", marker="o", ms=6,
+                            markerfacecolor="white", markeredgecolor=colour, zorder=3)
+            if metric == "profile_noise_over_U" and NOISE_FLOOR in sub:
+                floor = sub.groupby("n")[NOISE_FLOOR].mean()
+                ax.plot(floor.index, floor, color="0.45", ls="--", lw=1.0)
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ns = sorted({int(n) for n in base["n"]})
             ax.set_xticks(ns, [str(n) for n in ns])
             ax.xaxis.set_minor_formatter(NullFormatter())
             _label_scheme_panel(ax, i, j, len(HEADLINE_METRICS), scheme,
                                 "n (fluid particles per side)", label)
-            if j == 0:
-                ax.legend(fontsize=7)
         lows = [ax.get_ylim()[0] for ax in axes[i]]
         highs = [ax.get_ylim()[1] for ax in axes[i]]
         for ax in axes[i]:
             ax.set_ylim(min(lows), max(highs))
+    keys = [Line2D([], [], color=COLOURS.get(d, "0.3"), marker="o", ms=4, label=NAMES.get(d, d))
+            for d in distributions]
+    keys.append(Line2D([], [], ls="none", marker="o", ms=6, markerfacecolor="white",
+                       markeredgecolor="0.3", label="artefact run (section 4)"))
+    keys.append(Line2D([], [], color="0.45", ls="--", lw=1.0,
+                       label="noise measurement floor"))
+    fig.legend(handles=keys, loc="outside lower center", ncol=len(keys), fontsize=8,
+               frameon=False)
     fig.suptitle("Error and noise against resolution, by layout and scheme")
     return fig
 
@@ -264,7 +303,7 @@ def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUT
     base = series[~series["relaxed"].astype(bool)]
     if "start" in base:
         base = base[base["start"] == "layout"]
-    schemes = list(dict.fromkeys(base["scheme"])) or [""]
+    schemes = _registry_order(dict.fromkeys(base["scheme"])) or [""]
     metrics = (("common_rms_error_over_U", "field error on the common mask / U"),
                ("profile_noise_over_U", "centreline noise / U"))
     fig, axes = _grid_figure(len(metrics), len(schemes), panel=3.2)
@@ -287,10 +326,23 @@ def fig_over_time(series: pd.DataFrame, distributions: Sequence[str] = DISTRIBUT
                 ax.axvline(spin_up_s, color="0.5", lw=0.8, ls="--")
             ax.set_yscale("log")
             _label_scheme_panel(ax, i, j, len(metrics), scheme, "time t [s]", label)
-        if i == 0:
-            axes[0, -1].legend(fontsize=6, ncol=3, loc="upper right")
+    # one key for the colours (layouts), one for the line styles (n), below the panels
+    from matplotlib.lines import Line2D
+
+    keys = [Line2D([], [], color=COLOURS.get(d, "0.3"), lw=1.6, label=NAMES.get(d, d))
+            for d in distributions]
+    keys += [Line2D([], [], color="0.25", linestyle=styles.get(n, "solid"),
+                    lw=1.0 + 0.3 * ns.index(n), label=f"{n}²") for n in ns]
+    fig.legend(handles=keys, loc="outside lower center", ncol=len(keys), fontsize=8,
+               frameon=False)
     fig.suptitle("Error and noise over time (claims are judged right of the dashed line)")
     return fig
+
+
+def _registry_order(schemes: Sequence[str]) -> list[str]:
+    """The schemes in the registry's order (paper, tvf, delta), unknown ones after."""
+    known = list(SCHEME_TITLES)
+    return sorted(schemes, key=lambda s: known.index(s) if s in known else len(known))
 
 
 START_NAMES = {"layout": "", "relaxed": " relaxed", "packed": " packed"}

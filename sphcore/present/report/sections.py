@@ -49,6 +49,7 @@ NAVIER_STOKES_DIFFERENCE = 2e-3
 PAPER_FIGURE_NUMBERS = {name: k for k, name in enumerate(MAIN_FIGURES, start=1)}
 # tallest printed panel of a stacked pair of per-scheme figures [mm]: two and a caption fit
 PAIR_HEIGHT_MM = 112.0
+STRIP_HEIGHT_MM = 122.0  # a particle strip (Figure 3 of the report) of four runs
 # an A4 page's text height (summary.css margins 14 and 15 mm) and what a figure's caption and
 # each panel's label take of it [mm]: k stacked panels share what is left
 TEXT_HEIGHT_MM, CAPTION_MM, PANEL_LABEL_MM = 268.0, 24.0, 8.0
@@ -188,8 +189,9 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
                                      screen=False)
                  if strip is not None or animations is not None else None}
         if entry["strip"] and entry["strip"]["src"]:
+            # tall enough that the strip's 12 pt labels print at 7 pt (animate._STRIP)
             entry["strip"]["print_width"] = print_width(png_size(strip),
-                                                        max_height_mm=PAIR_HEIGHT_MM)
+                                                        max_height_mm=STRIP_HEIGHT_MM)
         particles["schemes"].append(entry)
     particles["any"] = any(e["gifs"] or (e["strip"] and e["strip"]["src"])
                            for e in particles["schemes"])
