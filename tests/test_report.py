@@ -771,3 +771,50 @@ def test_an_artefact_run_is_never_marked_best() -> None:
     assert best_marks(groups, "err", 40) == {2}
     artefacts = {"paper": {("pseudorandom", 80, False), ("random", 80, False)}}
     assert best_marks(groups, "err", 40, artefacts) == {1}
+
+
+def _bias_series(bias: list[float], noise: float, scheme: str = "tvf") -> pd.DataFrame:
+    return pd.DataFrame([{"scheme": scheme, "distribution": "random", "n": 60, "start": "layout",
+                          "status": "complete", "instant": k + 1, "time_s": 0.015 * (k + 1),
+                          "profile_bias_over_U": b, "profile_noise_over_U": noise}
+                         for k, b in enumerate(bias)])
+
+
+def test_a_bias_far_above_the_noise_is_named_a_coherent_error() -> None:
+    """Bias 0.78 U decaying to 0.1 U against 0.016 U noise (tvf's random 60^2 start): the
+    sentence names a coherent error, quotes the last-three-instants means (0.12 and 0.016)
+    and says it decays; a bias below three times its noise is not named; a flat one stays."""
+    from sphcore.present.report.coherent import coherent_sentences
+
+    decaying = _bias_series([0.78, 0.6, 0.4, 0.3, 0.2, 0.15, 0.12, 0.1], 0.016)
+    (text,) = coherent_sentences(decaying, ["tvf"], 60, 3)
+    assert "coherent" in text and "decays" in text
+    assert "0.12 U against 0.016 U noise" in text  # (0.15 + 0.12 + 0.1) / 3 = 0.1233
+    assert "0.78 U at t = 0.015 s" in text and "0.1 U at t = 0.12 s" in text
+    assert coherent_sentences(_bias_series([0.04] * 8, 0.016), ["tvf"], 60, 3) == []
+    (flat,) = coherent_sentences(_bias_series([0.136, 0.14, 0.138, 0.137, 0.136], 0.009,
+                                              "delta"), ["delta"], 60, 3)
+    assert "stays at one level" in flat
+
+
+def test_a_rise_at_an_artefact_resolution_is_not_put_on_the_bias() -> None:
+    """The lattice's field error rises 0.036 -> 0.049 U from 60^2 to 80^2 while its bias stays
+    at 0.019 -> 0.0195 U and the 80^2 runs are artefacts: the sentence says so and gives the
+    error without the lid corners."""
+    from sphcore.present.report.render import bias_context
+
+    rows = [(40, 0.042, 0.040, 0.025, 5e-4), (60, 0.036, 0.035, 0.019, 8e-4),
+            (80, 0.049, 0.036, 0.0195, 1.7e-3)]
+    groups = pd.DataFrame([{"scheme": "paper", "distribution": "regular", "n": n,
+                            "start": "layout", "common_rms_error_over_U": e,
+                            "common_rms_error_no_lid_corners_over_U": c,
+                            "profile_rms_error_over_U": b, "profile_bias_over_U": b,
+                            "profile_noise_over_U": z} for n, e, c, b, z in rows])
+    cfg = PostConfig()
+    plain = " ".join(bias_context(groups, ["paper"], cfg)["sentences"])
+    assert "stops falling" in plain and "not the bias" not in plain
+    flagged = " ".join(bias_context(groups, ["paper"], cfg,
+                                    artefacts={"paper": {("regular", 80, False)}})["sentences"])
+    assert "The rise to 80² is not the bias, which stays at 0.019 → 0.019 U, but the artefact " \
+        "runs at 80² (section 4); without the lid corners the error is 0.035 → 0.036 U from " \
+        "60² to 80²." in flagged

@@ -321,9 +321,10 @@ def frame_strip(runs: Sequence[str | Path | RunData], out_png: str | Path,
             _square_axes(ax, length, xlabel=False, ylabel=False)
             ax.tick_params(labelleft=j == 0, labelbottom=last, labelsize=12)
             if last:
-                ax.set_xlabel(f"x / L (L = {length * 1e3:g} mm)", fontsize=13)
+                ax.set_xlabel("x / L", fontsize=13)
             if j == 0:
-                ax.set_ylabel(f"{_run_label(run)}\nvertical position y / L", fontsize=13)
+                # the case alone: the scheme is the figure's, L and n are in its caption
+                ax.set_ylabel(f"{run.attrs.get('case_id', '?')}\ny / L", fontsize=12)
             if j >= len(picks):
                 ax.set_title("(no further snapshot)", fontsize=12, color="0.4")
                 continue

@@ -16,6 +16,7 @@ import pandas as pd
 from sphcore.files.runs import write_atomically
 from sphcore.present.names import CAPTIONS
 from sphcore.present.report.answer import answer_section, post_config, without_n
+from sphcore.present.report.coherent import coherent_context
 from sphcore.present.report.formatting import (
     PathLike,
     _block,
@@ -224,12 +225,13 @@ def gather(
         "reference": reference_section(
             reference_summary, digits + 1, notes,
             groups.loc[groups["complete"] > 0, "common_rms_error_over_U"].tolist()
-            if "common_rms_error_over_U" in groups else ()),
+            if "common_rms_error_over_U" in groups else (), lattice_biases(groups, schemes, cfg)),
         "literature": LITERATURE,
         "figures": figures_ctx,
         "tables": tables,
         "doubts": doubts_context(groups, answer, timestep, numbers, post_config(config)),
-        "bias": bias_context(groups, schemes, cfg),
+        "bias": bias_context(groups, schemes, cfg, artefacts=artefacts),
+        "coherent": coherent_context(series_df, schemes, cfg, resolutions),
         "n_seeds": n_seeds,
         "relaxation": relaxation,
         "sensitivity": sensitivity_ctx,
@@ -288,11 +290,26 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
     return {"schemes": out}
 
 
+def lattice_biases(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any
+                   ) -> dict[str, list[float]]:
+    """scheme -> the regular lattice's centreline bias /U at n >= claim_min_n."""
+    if "profile_bias_over_U" not in groups or groups.empty:
+        return {}
+    base = groups[(groups["distribution"] == "regular") & (groups["start"] == "layout")
+                  & (groups["n"] >= cfg.claim_min_n)]
+    return {s: base.loc[base["scheme"] == s, "profile_bias_over_U"].astype(float).tolist()
+            for s in schemes}
+
+
 def bias_context(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any,
-                 digits: int = 2) -> dict[str, Any]:
+                 digits: int = 2, artefacts: Mapping[str, set] | None = None
+                 ) -> dict[str, Any]:
     """Per scheme, the regular lattice's field error, centreline error, bias and noise at
     n >= claim_min_n (why the error stops falling) as a table, and a sentence per scheme
-    saying whether the error still falls and what dominates it."""
+    saying whether the error still falls and what dominates it; where it rises at an n
+    whose lattice runs are artefacts (``artefacts``: scheme -> (distribution, n, relaxed)
+    keys) while the bias stays flat, the sentence puts the rise on the artefacts, not on the
+    bias, and gives the error without the lid corners."""
     rows: list[Any] = []
     sentences = []
     cols = [("common_rms_error_over_U", "field error /U"),
@@ -326,11 +343,25 @@ def bias_context(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any,
                  f"stops falling ({f(e[0])} → {f(e[-1])} U from {int(sub['n'].iloc[0])}² to "
                  f"{int(sub['n'].iloc[-1])}²)")
         which = "bias" if (b > nz).all() else ("noise" if (nz > b).all() else "bias and noise")
-        sentences.append(f"Under {s} the regular lattice's error {trend}; its centreline error "
-                         f"is mostly {which} ({fmts['profile_bias_over_U'](b.min())}–"
-                         f"{fmts['profile_bias_over_U'](b.max())} U bias against "
-                         f"{fmts['profile_noise_over_U'](nz.min())}–"
-                         f"{fmts['profile_noise_over_U'](nz.max())} U noise).")
+        text = (f"Under {s} the regular lattice's error {trend}; its centreline error "
+                f"is mostly {which} ({fmts['profile_bias_over_U'](b.min())}–"
+                f"{fmts['profile_bias_over_U'](b.max())} U bias against "
+                f"{fmts['profile_noise_over_U'](nz.min())}–"
+                f"{fmts['profile_noise_over_U'](nz.max())} U noise).")
+        ns_ = [int(n) for n in sub["n"]]
+        bad = sorted(n for d, n, _ in (artefacts or {}).get(s, set()) if d == "regular")
+        if not falls and len(e) > 1 and e[-1] > e[-2] and ns_[-1] in bad:
+            fb = fmts["profile_bias_over_U"]
+            text += (f" The rise to {ns_[-1]}² is not the bias, which stays at "
+                     f"{fb(b[-2])} → {fb(b[-1])} U, but the artefact runs at {ns_[-1]}² "
+                     "(section 4)")
+            corners = "common_rms_error_no_lid_corners_over_U"
+            if corners in sub:
+                c = sub[corners].astype(float).to_numpy()
+                text += (f"; without the lid corners the error is {f(c[-2])} → {f(c[-1])} U "
+                         f"from {ns_[-2]}² to {ns_[-1]}²")
+            text += "."
+        sentences.append(text)
     sentences.extend(REGISTRY[s].bias_note for s in schemes
                      if s in REGISTRY and REGISTRY[s].bias_note)
     header = ["n"] + [label for c, label in cols if c in fmts] + ["bias² share of bias² + "

@@ -62,9 +62,11 @@ def stacked_height_mm(panels: int) -> float:
 
 
 def reference_section(summary_path: PathLike | None, digits: int, notes: list[str],
-                      errors: Sequence[float] = ()) -> dict[str, Any]:
+                      errors: Sequence[float] = (),
+                      biases: Mapping[str, Sequence[float]] | None = None) -> dict[str, Any]:
     """Our reference next to the literature values, the Stokes / Navier-Stokes difference
-    against the range of the SPH field ``errors``, and the other numbers it reports."""
+    against the range of the SPH field ``errors`` and of the regular lattice's centreline
+    ``biases`` (scheme -> values), and the other numbers it reports."""
     ns_text = (f"At Re = 1 a steady Navier–Stokes solve differs from Stokes flow by about "
                f"{NAVIER_STOKES_DIFFERENCE:.0e}".replace("e-0", "e-") + " U (docs/reference.md, "
                "same mesh; reference.navier_stokes: true switches)")
@@ -73,7 +75,17 @@ def reference_section(summary_path: PathLike | None, digits: int, notes: list[st
         ns_text += (f"; the SPH field errors, {fmt(min(errs), 2)}–{fmt(max(errs), 2)} U, are "
                     f"{fmt(min(errs) / NAVIER_STOKES_DIFFERENCE, 2)}–"
                     f"{fmt(max(errs) / NAVIER_STOKES_DIFFERENCE, 2)} times larger, so the "
-                    "choice of reference does not change any comparison")
+                    "choice of reference does not change a field-error comparison")
+    # a bias within twice the Stokes/Navier-Stokes difference is partly the reference's
+    close = {k: [float(b) for b in v if math.isfinite(float(b))]
+             for k, v in (biases or {}).items()}
+    close = {k: v for k, v in close.items() if v and min(v) < 2 * NAVIER_STOKES_DIFFERENCE}
+    if close:
+        listed = "; ".join(f"{k} {fmt(min(v), 2)}–{fmt(max(v), 2)} U" for k, v in close.items())
+        ns_text += (". The centreline bias of the regular lattice is another matter: under "
+                    f"{' and '.join(close)} ({listed}) it is within twice that difference, so "
+                    "part of it is inertia that a Stokes reference leaves out (docs/reference.md "
+                    "gives the biases against the Navier–Stokes reference)")
     if summary_path is None or not Path(summary_path).exists():
         notes.append(f"Reference summary {summary_path} is missing.")
         return {"available": False, "table": None, "other": None, "mesh": "–", "seconds": "–",
