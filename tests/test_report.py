@@ -818,3 +818,17 @@ def test_a_rise_at_an_artefact_resolution_is_not_put_on_the_bias() -> None:
     assert "The rise to 80² is not the bias, which stays at 0.019 → 0.019 U, but the artefact " \
         "runs at 80² (section 4); without the lid corners the error is 0.035 → 0.036 U from " \
         "60² to 80²." in flagged
+
+
+def test_reference_section_sets_small_biases_against_the_stokes_navier_stokes_gap() -> None:
+    """A lattice bias within twice the 2e-3 U Stokes/Navier-Stokes difference (tvf's 0.0028 U)
+    is named with what the Navier-Stokes rerun showed; one of 0.019 U (paper's) is not."""
+    from sphcore.present.report.sections import reference_section
+
+    ref = reference_section(None, 3, [], [0.0095, 0.049],
+                            {"paper": [0.019, 0.025], "tvf": [0.0028, 0.0039]})
+    text = ref["ns_text"]
+    assert "under tvf 0.0028–0.0039 U" in text and "under paper" not in text
+    assert "changes no verdict" in text
+    assert "changes no verdict" not in reference_section(None, 3, [], [0.0095],
+                                                          {"paper": [0.019]})["ns_text"]

@@ -76,16 +76,17 @@ def reference_section(summary_path: PathLike | None, digits: int, notes: list[st
                     f"{fmt(min(errs) / NAVIER_STOKES_DIFFERENCE, 2)}–"
                     f"{fmt(max(errs) / NAVIER_STOKES_DIFFERENCE, 2)} times larger, so the "
                     "choice of reference does not change a field-error comparison")
-    # a bias within twice the Stokes/Navier-Stokes difference is partly the reference's
+    # a bias within twice the Stokes/Navier-Stokes difference: say what the rerun showed
     close = {k: [float(b) for b in v if math.isfinite(float(b))]
              for k, v in (biases or {}).items()}
     close = {k: v for k, v in close.items() if v and min(v) < 2 * NAVIER_STOKES_DIFFERENCE}
     if close:
-        listed = "; ".join(f"{k} {fmt(min(v), 2)}–{fmt(max(v), 2)} U" for k, v in close.items())
-        ns_text += (". The centreline bias of the regular lattice is another matter: under "
-                    f"{' and '.join(close)} ({listed}) it is within twice that difference, so "
-                    "part of it is inertia that a Stokes reference leaves out (docs/reference.md "
-                    "gives the biases against the Navier–Stokes reference)")
+        listed = " and ".join(f"under {k} {fmt(min(v), 2)}–{fmt(max(v), 2)} U"
+                              for k, v in close.items())
+        ns_text += (". The centreline bias of the regular lattice is of the size of that "
+                    f"difference ({listed}), but it is not the reference's: at the default "
+                    "configuration a rerun against the Navier–Stokes reference moves every "
+                    "bias by less than 1e-4 U and changes no verdict (docs/reference.md)")
     if summary_path is None or not Path(summary_path).exists():
         notes.append(f"Reference summary {summary_path} is missing.")
         return {"available": False, "table": None, "other": None, "mesh": "–", "seconds": "–",
