@@ -832,3 +832,44 @@ def test_reference_section_sets_small_biases_against_the_stokes_navier_stokes_ga
     assert "changes no verdict" in text
     assert "changes no verdict" not in reference_section(None, 3, [], [0.0095],
                                                           {"paper": [0.019]})["ns_text"]
+
+
+def _numbers(text: str) -> list[float]:
+    return [float(x.replace("e−", "e-")) for x in re.findall(r"\d+(?:\.\d+)?(?:e[-−]\d+)?", text)]
+
+
+def test_page_one_numbers_equal_their_table_entries(study: dict) -> None:
+    """One value per quantity: the noise ratios and levels of page 1 and the bottom line's
+    field errors are the seed summary's means (the claims' last-instants average), within
+    the two significant digits they are printed with."""
+    summary = study["tables"]["metrics_summary"]
+    layout = summary[(summary["start"] == "layout") & (summary["n"] >= 40)]
+
+    def mean(scheme: str, dist: str, n: int, col: str, relaxed: bool = False) -> float:
+        rows = summary[(summary["scheme"] == scheme) & (summary["distribution"] == dist)
+                       & (summary["n"] == n) & (summary["relaxed"].astype(bool) == relaxed)]
+        (value,) = rows[f"{col}_mean"]
+        return float(value)
+
+    tvf = next(s for s in study["context"]["answer"]["schemes"] if s["scheme"] == "tvf")
+    noise = tvf["sentences"][0]
+    got = re.search(r"random (?:is )?(?:≥\s)?([\d.]+)–([\d.]+)× as noisy as regular", noise)
+    ns = sorted({int(n) for n in layout.loc[layout["scheme"] == "tvf", "n"]})
+    ratios = [mean("tvf", "random", n, "profile_noise_over_U")
+              / mean("tvf", "regular", n, "profile_noise_over_U") for n in ns]
+    assert got, noise
+    assert float(got.group(1)) == pytest.approx(min(ratios), rel=0.05)
+    assert float(got.group(2)) == pytest.approx(max(ratios), rel=0.05)
+    levels = [mean("tvf", "regular", n, "profile_noise_over_U") for n in ns]
+    printed = _numbers(re.search(r"as noisy as regular \(([^ ]+) U", noise).group(1)
+                       .replace("–", " "))
+    assert printed == pytest.approx([min(levels), max(levels)][:len(printed)], rel=0.05)
+    # the bottom line: the relaxed random 60^2 start against the lattice, as printed
+    bottom = " ".join(study["context"]["answer"]["bottom"])
+    for scheme, a, b in re.findall(r"the lattice under (\w+) \(([\d.]+) against ([\d.]+) U\)",
+                                   bottom):
+        assert float(a) == pytest.approx(
+            mean(scheme, "random", 60, "common_rms_error_over_U", relaxed=True), rel=0.05)
+        assert float(b) == pytest.approx(
+            mean(scheme, "regular", 60, "common_rms_error_over_U"), rel=0.05)
+    assert re.findall(r"the lattice under (\w+) \(", bottom) == ["paper", "tvf"]

@@ -286,24 +286,31 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
     n = next(iter(sorted({int(x) for x in groups.loc[groups["start"] == "relaxed", "n"]})),
              None) if "start" in groups else None
     if n is not None:
-        better, worse = [], []
+        # "lower" or "larger" only beyond the claims' clear margin (claim_clear_ratio, 1.2)
+        better, worse, level = [], [], []
         for s in schemes:
             relaxed = _g(groups, s, "random", n, ERROR, relaxed=True)
             regular = _g(groups, s, "regular", n, ERROR)
             if math.isfinite(relaxed) and math.isfinite(regular):
-                (better if relaxed < regular else worse).append((s, relaxed, regular))
+                group = (better if relaxed * cfg.claim_clear_ratio < regular else
+                         worse if relaxed > cfg.claim_clear_ratio * regular else level)
+                group.append((s, relaxed, regular))
         ns = sorted({int(x) for x in groups["n"]})
         pseudo = [s for s in schemes if _below_everywhere(groups, s, ns, cfg.claim_min_n)]
-        also = (f"; under {_names(pseudo)} the pseudo-random start, too, has a lower field "
+        also = (f"; under {_names(pseudo)} the pseudo-random start has a lower field "
                 "error than the lattice at every n ≥ " + str(cfg.claim_min_n)) if pseudo else ""
-        if better:
-            vals = "; ".join(f"{_pair(a, b)} U under {s}"
-                             for s, a, b in better)
-            out.append(f"The field error is another matter: a pre-relaxed random {n}² start "
-                       f"has a lower field error than the regular lattice ({vals}){also}.")
-        elif worse:
-            out.append(f"Even pre-relaxed, a random {n}² start keeps a larger field error than "
-                       f"the lattice under {_names([s for s, _, _ in worse])}{also}.")
+        said = []
+        for group, how in ((better, "has a lower field error than"),
+                           (level, "reaches the field error of"),
+                           (worse, "keeps a larger field error than")):
+            if group:
+                vals = "; ".join(f"{_pair(a, b)} U" + (f" under {s}" if len(group) > 1 else "")
+                                 for s, a, b in group)
+                said.append(f"{how} the lattice under {_names([s for s, _, _ in group])} "
+                            f"({vals})")
+        if said:
+            out.append(f"On the field error a pre-relaxed random {n}² start "
+                       + ", and ".join(said) + f"{also}.")
     best = [s for s in schemes if verdict(s, 6) == "reproduced"]
     not_best = [s for s in schemes if verdict(s, 6) in ("not reproduced", "partly reproduced")]
     held_counts = {s: int((claims.loc[claims["scheme"] == s, "verdict"] == "reproduced").sum())
