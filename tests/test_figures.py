@@ -49,6 +49,7 @@ def metrics_frame(cases) -> pd.DataFrame:
         rows.append({"case_id": f"{d}_{n}" + ("_relaxed" if relaxed else ""),
                      "distribution": d, "n": n, "seed": 1, "relaxed": relaxed,
                      "status": "complete", "rms_abs_error_over_U": 1.0 / n,
+                     "common_rms_error_over_U": 1.0 / n,
                      "v_horizontal_rms_error_over_U": 2.0 / n**2,
                      "u_vertical_rms_error_over_U": 1.0 / n,
                      "profile_rms_error_over_U": 1.0 / n, "profile_noise_over_U": 0.01})
@@ -131,6 +132,15 @@ def test_history_convergence_relaxation_reference():
     assert len(axes) == 3 and all(ax.get_xscale() == "log" for ax in axes)
     assert "RE (slope -1.00)" in axes[0].get_legend_handles_labels()[1]
     assert "RE (slope -2.00)" in axes[1].get_legend_handles_labels()[1]
+    # an artefact run (here a regular 80^2 at ten times its error) is drawn but not fitted
+    odd = metrics_frame(cases)
+    hit = (odd["distribution"] == "regular") & (odd["n"] == 80)
+    odd.loc[hit, "common_rms_error_over_U"] *= 10.0
+    fitted = panels(F.fig_convergence(odd))[0].get_legend_handles_labels()[1]
+    assert "RE (slope -1.00)" not in fitted
+    odd["artefact"] = hit
+    fitted = panels(F.fig_convergence(odd))[0].get_legend_handles_labels()[1]
+    assert "RE (slope -1.00)" in fitted and "RA (slope -1.00)" in fitted
 
     both = [("random", 60, False), ("random", 60, True), ("regular", 60, False)]
     ids = {"relaxed": "random_60_relaxed", "unrelaxed": "random_60", "regular": "regular_60"}

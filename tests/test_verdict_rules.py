@@ -511,6 +511,21 @@ class TestClaim5:
         assert res.by_measure == {PRIMARY_ERROR: VERDICT[a_err], NOISE: VERDICT[a_noise]}
         assert res.verdict == verdict
 
+    def test_a_relaxation_that_moved_nothing_tests_nothing(self):
+        """delta's start is at rest in equilibrium, so its relaxation moves no particle and
+        the relaxed run is the unrelaxed one: ratio exactly 1 on every measure, which would
+        read as "no improvement" (1 > 0.75: yes). Both parts are not testable, so the claim
+        is; a relaxed noise that differs by one part in 1e12 is a different run and decides."""
+        same = self.values(1.0, 1.0)
+        same[("random", 60, True)] = {}
+        res = decide(Sample(table(same)), CFG, 5)
+        assert [(p.ratio.value, p.answer) for p in res.parts] == [(1.0, "not testable")] * 2
+        assert all("moved no particle" in p.why for p in res.parts)
+        assert res.verdict == "not testable"
+        same[("random", 60, True)] = {NOISE: 1.0 + 1e-12}
+        res = decide(Sample(table(same)), CFG, 5)
+        assert [p.answer for p in res.parts] == ["not testable", "yes"]
+
     def test_an_interval_straddling_the_threshold_leaves_it_undecided(self):
         """Relaxed error (0.625, 0.625, 1.125, 1.125) over 1 on four seeds: ratio 0.875,
         interval exactly [0.625, 1.125]."""

@@ -91,9 +91,16 @@ def final_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
     return sort_cases(out)
 
 
+def quoted_measure(column: str) -> bool:
+    """An error, noise, floor or bias column (…_over_U, rms_rel_error): quoted as the claims'
+    average; the health columns (max speed, kinetic energy, distances) are not."""
+    return (column.endswith("_over_U") and column != "max_speed_over_U") \
+        or column == "rms_rel_error"
+
+
 def quoted_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
                    ) -> pd.DataFrame:
-    """``metrics`` with every quoted measure (SUMMARY_METRICS) replaced by its value in the
+    """``metrics`` with every quoted measure (``quoted_measure``) replaced by its value in the
     claims' selection: the mean over each scheme's last ``claim_average_last`` stored
     instants, so that a number quoted anywhere is the one a verdict rests on
     (docs/postprocessing.md, "One value per quantity"). Health columns (max speed, kinetic
@@ -108,7 +115,7 @@ def quoted_metrics(metrics: pd.DataFrame, series: pd.DataFrame, cfg: PostConfig
         frames.append(select(runs_for_claims(sub.drop(columns="start", errors="ignore")),
                              instants).table)
     averaged = pd.concat(frames, ignore_index=True)
-    cols = [c for c in SUMMARY_METRICS if c in averaged and c in metrics]
+    cols = [c for c in averaged.columns if quoted_measure(c) and c in metrics]
     keyed = averaged.set_index(["scheme", "case_id"])[cols]
     out = metrics.copy()
     key = pd.MultiIndex.from_arrays([out["scheme"].astype(str), out["case_id"].astype(str)])

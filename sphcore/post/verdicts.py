@@ -8,6 +8,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 from sphcore.params import DISTRIBUTIONS
@@ -257,8 +258,17 @@ def claim_relaxed(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     (docs/postprocessing.md, "Claim 5")."""
     if not _have(sample, [("random", 60, True), ("random", 60, False)]):
         return []
-    return [compare(sample, "random 60² relaxed/unrelaxed", measure, ("random", 60, True),
-                    ("random", 60, False), 1.0 - cfg.claim_improvement)]
+    part = compare(sample, "random 60² relaxed/unrelaxed", measure, ("random", 60, True),
+                   ("random", 60, False), 1.0 - cfg.claim_improvement)
+    relaxed, unrelaxed = (sample.values(measure, "random", 60, r) for r in (True, False))
+    if len(relaxed) and len(relaxed) == len(unrelaxed) and np.array_equal(
+            np.sort(relaxed.to_numpy()), np.sort(unrelaxed.to_numpy())):
+        # a relaxation that moved no particle (a start already at rest in equilibrium) made
+        # the same run twice: the claim is about a relaxation that did not happen
+        part = dataclasses.replace(part, answer=NOT_TESTABLE,
+                                   why="the relaxation moved no particle: the relaxed run is "
+                                       "the unrelaxed one")
+    return [part]
 
 
 def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:

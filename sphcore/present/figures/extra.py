@@ -64,7 +64,7 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
 
 # metric column, panel title, y-axis label in words (dimensionless: divided by U)
 CONVERGENCE_METRICS = (
-    ("rms_abs_error_over_U", "field RMS of e_abs (Shepard mask)",
+    ("common_rms_error_over_U", "field error (common mask)",
      "RMS of |s_SPH − s_ref| / U (s the speed)"),
     ("v_horizontal_rms_error_over_U", "RMS error of v/U on y = L/2",
      "RMS error of v on the horizontal centreline / U"),
@@ -271,7 +271,8 @@ def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTI
                     ax.plot(odd, g.loc[odd, "mean"], ls="none", marker="o", ms=6,
                             markerfacecolor="white", markeredgecolor=colour, zorder=3)
             if metric == "profile_noise_over_U" and NOISE_FLOOR in sub:
-                floor = sub.groupby("n")[NOISE_FLOOR].mean()
+                # the lattice's floor: the denominator the verdicts test against it
+                floor = sub[sub["distribution"] == "regular"].groupby("n")[NOISE_FLOOR].mean()
                 ax.plot(floor.index, floor, color="0.45", ls="--", lw=1.0)
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -288,7 +289,7 @@ def fig_schemes(metrics: pd.DataFrame, distributions: Sequence[str] = DISTRIBUTI
     keys.append(Line2D([], [], ls="none", marker="o", ms=6, markerfacecolor="white",
                        markeredgecolor="0.3", label="artefact run (section 4)"))
     keys.append(Line2D([], [], color="0.45", ls="--", lw=1.0,
-                       label="noise measurement floor"))
+                       label="lattice's noise measurement floor"))
     fig.legend(handles=keys, loc="outside lower center", ncol=len(keys), fontsize=8,
                frameon=False)
     fig.suptitle("Error and noise against resolution, by layout and scheme")

@@ -264,11 +264,13 @@ def _below_everywhere(groups: pd.DataFrame, scheme: str, ns: Sequence[int], low:
 
 
 def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequence[str],
-                cfg: Any) -> list[str]:
-    """The answer a reader can quote, in three sentences drawn from the verdicts and the
-    tables: where the layout orders the noise (claims 1 and 2), what a prepared random start
-    does to the field error against the lattice at the relaxed case's n, and under which
-    schemes the paper's recommendation (claim 6) holds."""
+                cfg: Any, bad_n: Mapping[str, set[int]] | None = None) -> list[str]:
+    """The answer a reader can quote, in four sentences drawn from the verdicts and the
+    tables: where the layout orders the noise (claims 1 and 2), under which schemes it also
+    separates the field error (random over regular beyond claim_clear_ratio at every n >=
+    claim_min_n outside ``bad_n``, the artefact resolutions per scheme), what a prepared random
+    start does to the field error against the lattice at the relaxed case's n, and under
+    which schemes the paper's recommendation (claim 6) holds."""
     if claims is None or claims.empty:
         return []
 
@@ -283,6 +285,22 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
         out.append(f"The initial layout orders the noise under {_names(ordered)}: the lattice "
                    "is the least noisy start and the fully random one the noisiest"
                    + (f" (under {_names(rest)} not on every comparison)." if rest else "."))
+    apart, close = [], []
+    for s in schemes:
+        ns = sorted({int(x) for x in groups.loc[groups["scheme"] == s, "n"]
+                     if int(x) >= cfg.claim_min_n and int(x) not in (bad_n or {}).get(s, set())})
+        r = _finite([_g(groups, s, "random", k, ERROR) / _g(groups, s, "regular", k, ERROR)
+                     for k in ns])
+        if r:
+            (apart if min(r) > cfg.claim_clear_ratio else close).append((s, times_range(r)))
+    if apart or close:
+        text = "The field error tells the layouts apart "
+        text += (f"under {_names([s for s, _ in apart])} (random "
+                 + " and ".join(t for _, t in apart) + " the lattice's)") if apart else "nowhere"
+        if close:
+            text += (f"{' but' if apart else ';'} not under {_names([s for s, _ in close], 'or')}"
+                     " (" + " and ".join(t for _, t in close) + ")")
+        out.append(text + ".")
     n = next(iter(sorted({int(x) for x in groups.loc[groups["start"] == "relaxed", "n"]})),
              None) if "start" in groups else None
     if n is not None:
@@ -309,7 +327,7 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
                 said.append(f"{how} the lattice under {_names([s for s, _, _ in group])} "
                             f"({vals})")
         if said:
-            out.append(f"On the field error a pre-relaxed random {n}² start "
+            out.append(f"A pre-relaxed random {n}² start "
                        + ", and ".join(said) + f"{also}.")
     best = [s for s in schemes if verdict(s, 6) == "reproduced"]
     not_best = [s for s in schemes if verdict(s, 6) in ("not reproduced", "partly reproduced")]
@@ -366,7 +384,9 @@ def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
         "seeds" in claims and not claims.empty else []
     one_seed = bool(seeds) and max(seeds) <= 1
     return {
-        "bottom": bottom_line(groups, claims, schemes, cfg),
+        "bottom": bottom_line(groups, claims, schemes, cfg,
+                              {p["scheme"]: {k for _, k, _ in p["doubt"].groups}
+                               | set(p["doubt"].over_limit) for p in per_scheme}),
         "schemes": per_scheme,
         "together": together_sentences(groups, schemes, cfg),
         "matrix": matrix,
