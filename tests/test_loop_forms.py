@@ -84,7 +84,9 @@ def test_the_two_loop_form_vectorises_with_gathers_for_avx512(tmp_path) -> None:
     with gathers: the reason it is chosen there. (A refactor that carried the four sums as
     one tuple compiled with no gather at all, and this machine cannot time AVX-512 code.)"""
     env = {**os.environ, "NUMBA_CPU_NAME": "skylake-avx512",
-           "NUMBA_CACHE_DIR": str(tmp_path)}
+           "NUMBA_CACHE_DIR": str(tmp_path),
+           # the named CPU's own features: the host's (AVX-512 on some) would leak in
+           "NUMBA_CPU_FEATURES": ""}
     out = subprocess.run([sys.executable, "-c", GATHER_PROBE], env=env, capture_output=True,
                          text=True, check=True)
     assert int(out.stdout.split()[-1]) >= 4
@@ -99,7 +101,9 @@ def test_the_division_form_vectorises_its_divisions_for_avx2(tmp_path) -> None:
     """Compiled (not run) for an AVX2 CPU without fast gathers (Zen 2), the pass runs each
     pair's three divisions in a loop of their own that LLVM vectorises: packed divisions,
     four pairs at a time, the reason for that form (the one-loop form had none)."""
-    env = {**os.environ, "NUMBA_CPU_NAME": "znver2", "NUMBA_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "NUMBA_CPU_NAME": "znver2", "NUMBA_CACHE_DIR": str(tmp_path),
+           # the named CPU's own features: the host's (AVX-512 on some) would leak in
+           "NUMBA_CPU_FEATURES": ""}
     out = subprocess.run([sys.executable, "-c", DIVISION_PROBE], env=env, capture_output=True,
                          text=True, check=True)
     assert int(out.stdout.split()[-1]) >= 3

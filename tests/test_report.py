@@ -801,7 +801,7 @@ def test_a_rise_at_an_artefact_resolution_is_not_put_on_the_bias() -> None:
     """The lattice's field error rises 0.036 -> 0.049 U from 60^2 to 80^2 while its bias stays
     at 0.019 -> 0.0195 U and the 80^2 runs are artefacts: the sentence says so and gives the
     error without the lid corners."""
-    from sphcore.present.report.render import bias_context
+    from sphcore.present.report.bias import bias_context
 
     rows = [(40, 0.042, 0.040, 0.025, 5e-4), (60, 0.036, 0.035, 0.019, 8e-4),
             (80, 0.049, 0.036, 0.0195, 1.7e-3)]

@@ -107,7 +107,9 @@ def test_kernel_loop_vectors_are_lanes_wide(tmp_path, cpu) -> None:
     """Compiled (not run) for an AVX2 and an AVX-512 CPU, the density pass's kernel loop takes
     its square roots four doubles at a time (256-bit vectors, none of 512 or 128 bits): the
     LANES the padding rounds to, so that no row leaves a scalar remainder."""
-    env = {**os.environ, "NUMBA_CPU_NAME": cpu, "NUMBA_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "NUMBA_CPU_NAME": cpu, "NUMBA_CACHE_DIR": str(tmp_path),
+           # the named CPU's own features: the host's (AVX-512 on some) would leak in
+           "NUMBA_CPU_FEATURES": ""}
     out = subprocess.run([sys.executable, "-c", VECTOR_PROBE], env=env, capture_output=True,
                          text=True, check=True)
     ymm, zmm, xmm = (int(t) for t in out.stdout.split()[-3:])

@@ -26,7 +26,7 @@ import yaml
 from doc_sections import check_citations
 from scipy import optimize, stats
 
-from sphcore.post import statistics, study_tables, verdicts
+from sphcore.post import claim_sample, statistics, study_tables, verdicts
 from sphcore.post.config import CLAIM_KEYS, PostConfig
 from sphcore.post.statistics import Interval, mean_interval, ratio_interval, wilson_interval
 from sphcore.post.verdicts import (
@@ -636,7 +636,7 @@ class TestInstantsAndMeasures:
     and 6 list the measures where they hold and fail."""
 
     section = "Instants and measures"
-    rules = (evaluate, verdicts.select, verdicts.instants_after, decide)
+    rules = (evaluate, claim_sample.select, claim_sample.instants_after, decide)
 
     def test_holds_at_counts_the_judged_instants_where_the_claim_holds(self):
         """spin_up_s = 0.02 judges instants 2-5: not reproduced, reproduced, reproduced,
@@ -826,7 +826,7 @@ def with_floor(t: pd.DataFrame, floors: dict) -> pd.DataFrame:
     """``t`` with a noise-floor column: ``floors`` {(dist, n, relaxed): floor}, others 0.125
     (far below every noise of 1 or more: not at the floor with margin 2)."""
     key = zip(t["distribution"], t["n"], t["relaxed"], strict=True)
-    return t.assign(**{verdicts.NOISE_FLOOR: [floors.get(k, 0.125) for k in key]})
+    return t.assign(**{claim_sample.NOISE_FLOOR: [floors.get(k, 0.125) for k in key]})
 
 
 class TestBoundsAndUntestableParts:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -326,18 +327,21 @@ def test_a_small_two_regime_study_carries_both_regimes_to_its_tables_and_report(
     regimes = pd.read_csv(wd / "results/tables/regimes.csv")
     assert sorted(zip(regimes["regime"], regimes["scheme"], strict=True)) == sorted(
         (r, s) for r in names for s in ("paper", "tvf"))
-    # the regime table quotes the claims' convention: per side, the mean over the runs and
-    # the last three stored instants of metrics_over_time
+    # the regime table quotes the claims' convention: per side, the mean over the complete
+    # runs and the last three stored instants of metrics_over_time (no side: no ratio)
     series = pd.read_csv(wd / "results/tables/metrics_over_time.csv")
-    series = series[series["start"] == "layout"]
+    series = series[(series["start"] == "layout") & (series["status"] == "complete")]
     ns = sorted(set(series["n"]))[-2:]
     for row in regimes.to_dict("records"):
         mine = series[(series["regime"] == row["regime"]) & (series["scheme"] == row["scheme"])]
         last = mine[mine["instant"] >= mine["instant"].max() - 2]
         for n in ns:
             side = last[last["n"] == n].groupby("distribution")["profile_noise_over_U"].mean()
-            assert row[f"noise_ratio_{n}"] == pytest.approx(side["random"] / side["regular"],
-                                                            rel=1e-12)
+            if "random" in side and "regular" in side:
+                assert row[f"noise_ratio_{n}"] == pytest.approx(
+                    side["random"] / side["regular"], rel=1e-12)
+            else:  # e.g. a random start that diverged at Re = 100
+                assert math.isnan(row[f"noise_ratio_{n}"])
     summary = (wd / "results/report/summary.html").read_text()
     assert "Re = 1 " in summary and "Re = 100 " in summary
     for name in names:

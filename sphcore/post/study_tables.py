@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from sphcore.post.claim_sample import runs_for_claims, select
 from sphcore.post.config import PostConfig
 from sphcore.post.fields import read_series
 from sphcore.post.metrics import read_metrics, sort_cases
@@ -17,7 +18,7 @@ from sphcore.post.run_health import doubts
 from sphcore.post.statistics import mean_interval, wilson_interval
 from sphcore.post.study_measures import common_mask, lid_corner_mask, masked_rms, steadiness
 from sphcore.post.tables import table_bool
-from sphcore.post.verdicts import evaluate_per_scheme, runs_for_claims, select
+from sphcore.post.verdicts import evaluate_per_scheme
 
 COMMON = "common_rms_error_over_U"
 COMMON_NO_CORNERS = "common_rms_error_no_lid_corners_over_U"

@@ -11,8 +11,8 @@ from typing import Any
 
 import pandas as pd
 
+from sphcore.post.claim_sample import NOISE_FLOOR
 from sphcore.post.run_health import Doubt, claim_cases, doubts, resting_claims
-from sphcore.post.verdicts import NOISE_FLOOR
 from sphcore.present.names import SCHEME_IN_TEXT, SCHEME_TITLES
 from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, claims_detail
 from sphcore.present.report.formatting import column_formatter
