@@ -43,3 +43,23 @@ def source_hash(modules: tuple[str, ...] | None = None) -> str:
         digest.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
+
+
+# What shapes the report besides its code: the template, its CSS and the figure captions
+REPORT_ASSET_DIRS = (PACKAGE_DIR / "present" / "captions",
+                     PACKAGE_DIR.parent / "workflow" / "report")
+
+
+def asset_hash(dirs: tuple[Path, ...] = REPORT_ASSET_DIRS) -> str:
+    """sha256 over the names and contents of every file in ``dirs`` (not recursive; a missing
+    directory adds nothing), 16 hex digits: a rerun trigger for the rules whose output a
+    template, stylesheet or caption shapes (they are not Python, so source_hash misses them)."""
+    digest = hashlib.sha256()
+    for folder in dirs:
+        if not folder.is_dir():
+            continue
+        for path in sorted(p for p in folder.iterdir() if p.is_file()):
+            digest.update(f"{folder.name}/{path.name}".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+

@@ -591,9 +591,9 @@ def test_pdf_sections_and_page_one(study: dict) -> None:
     for title in section_titles(("sensitivity",)).values():
         assert title in text
     assert "Sensitivity: time step" not in text and "were not run for this report" in text
-    assert "One seed: each case is a single realisation" in pages[0]
+    assert "One seed: single realisations, no intervals." in pages[0]
     assert "seed spread" not in text
-    assert "Under the paper's solver" in pages[0] and "transport-velocity" in pages[0]
+    assert "Under paper" in pages[0] and "transport-velocity" in pages[0]
     # the whole claims table is on page 2
     assert SECTION_TITLES["claims"] in pages[1]
     assert SECTION_TITLES["headline"] not in pages[1]
@@ -866,10 +866,28 @@ def test_page_one_numbers_equal_their_table_entries(study: dict) -> None:
     assert printed == pytest.approx([min(levels), max(levels)][:len(printed)], rel=0.05)
     # the bottom line: the relaxed random 60^2 start against the lattice, as printed
     bottom = " ".join(study["context"]["answer"]["bottom"])
-    for scheme, a, b in re.findall(r"the lattice under (\w+) \(([\d.]+) against ([\d.]+) U\)",
-                                   bottom):
-        assert float(a) == pytest.approx(
-            mean(scheme, "random", 60, "common_rms_error_over_U", relaxed=True), rel=0.05)
-        assert float(b) == pytest.approx(
-            mean(scheme, "regular", 60, "common_rms_error_over_U"), rel=0.05)
-    assert re.findall(r"the lattice under (\w+) \(", bottom) == ["paper", "tvf"]
+    found = []
+    for names, values in re.findall(r"lattice's field error under ([\w ,]+?) \(([^)]*)\)",
+                                    bottom):
+        schemes = re.split(r", | and ", names)
+        pairs = re.findall(r"([\d.]+) against ([\d.]+) U", values)
+        assert len(schemes) == len(pairs)
+        for scheme, (a, b) in zip(schemes, pairs, strict=True):
+            found.append(scheme)
+            assert float(a) == pytest.approx(
+                mean(scheme, "random", 60, "common_rms_error_over_U", relaxed=True), rel=0.05)
+            assert float(b) == pytest.approx(
+                mean(scheme, "regular", 60, "common_rms_error_over_U"), rel=0.05)
+    assert sorted(found) == ["paper", "tvf"]
+
+
+def test_runs_whose_particles_merge_are_named() -> None:
+    """Two fluid particles at one position (the paper solver's lattice at 40², no short-range
+    repulsion) are named in section 4; 4.4e-8 Δ counts as merged, 0.0011 Δ does not."""
+    from sphcore.present.report.render import _merged_runs
+
+    sub = pd.DataFrame([{"distribution": d, "n": n, "start": "layout",
+                         "history_min_distance_over_spacing": v}
+                        for d, n, v in (("regular", 20, 4.4e-8), ("regular", 40, 0.0),
+                                        ("random", 40, 0.0011), ("random", 60, 0.46))])
+    assert _merged_runs(sub) == ["regular_20", "regular_40"]

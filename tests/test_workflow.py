@@ -481,3 +481,25 @@ def test_editing_analysis_code_reruns_the_analysis_not_the_runs(tmp_path: Path) 
     with open(wd / "sphcore/schemes/paper/equations.py", "a") as f:
         f.write("\n# an edit\n")
     assert planned_jobs(wd, "all", env=env)["simulate"] == 2
+
+
+def test_a_changed_template_or_caption_reruns_the_report(tmp_path: Path) -> None:
+    """The report rule's ``assets`` param hashes the template, stylesheet and captions: one
+    changed byte in any of them changes it (and so reruns the report), a file elsewhere not."""
+    from sphcore.sources import REPORT_ASSET_DIRS, asset_hash
+
+    assert {d.name for d in REPORT_ASSET_DIRS} == {"captions", "report"}
+    assert all(d.is_dir() and any(d.iterdir()) for d in REPORT_ASSET_DIRS)
+    dirs = []
+    for d in REPORT_ASSET_DIRS:
+        shutil.copytree(d, tmp_path / d.name)
+        dirs.append(tmp_path / d.name)
+    before = asset_hash(tuple(dirs))
+    assert before == asset_hash(REPORT_ASSET_DIRS)  # the copy hashes as the original
+    (tmp_path / "elsewhere.txt").write_text("not an asset")
+    assert asset_hash(tuple(dirs)) == before
+    css = tmp_path / "report" / "summary.css"
+    css.write_text(css.read_text() + " ")
+    assert asset_hash(tuple(dirs)) != before
+    report_rules = (ROOT / "workflow" / "rules" / "report.smk").read_text()
+    assert report_rules.count("assets=REPORT_ASSETS_HASH") == 2  # report and regimes

@@ -10,7 +10,7 @@ from sphcore.present.names import FIGURE_NAMES
 from sphcore.present.report.pdf_support import pdf_unavailable
 from sphcore.study.sensitivity import VARIANTS as SENSITIVITY_VARIANTS
 from sphcore.study.sensitivity import variant_params
-from sphcore.sources import SOLVER_MODULES, source_hash
+from sphcore.sources import SOLVER_MODULES, asset_hash, source_hash
 from sphcore.study.config import (
     ConfigError,
     canonical,
@@ -50,6 +50,8 @@ RD = "{regime}/" if SEVERAL_REGIMES else ""
 # Code versions as params: editing the solver (or the reference module) reruns what it made.
 SOLVER_HASH = source_hash(SOLVER_MODULES)
 REFERENCE_HASH = source_hash(("reference",))
+# the report's template, stylesheet and captions: not Python, so not in any source hash
+REPORT_ASSETS_HASH = asset_hash()
 
 
 def _alternation(ids):

@@ -67,6 +67,7 @@ rule report:
             else None
         ),
         code=source_hash(("present",)),
+        assets=REPORT_ASSETS_HASH,
     priority: PRIORITY_CLOSING
     log:
         f"logs/report/{RD}report.log" if SEVERAL_REGIMES else "logs/report.log",
@@ -102,6 +103,7 @@ if SEVERAL_REGIMES:
             dpi=config["postprocessing"]["dpi"],
             average_last=config["postprocessing"]["claim_average_last"],
             code=source_hash(("post/regimes", "present")),
+            assets=REPORT_ASSETS_HASH,
         priority: PRIORITY_CLOSING
         log:
             "logs/report/regimes.log",

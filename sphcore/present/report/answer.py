@@ -282,8 +282,8 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
     ordered = [s for s in schemes if verdict(s, 1) == verdict(s, 2) == "reproduced"]
     if ordered:
         rest = [s for s in schemes if s not in ordered]
-        out.append(f"The initial layout orders the noise under {_names(ordered)}: the lattice "
-                   "is the least noisy start and the fully random one the noisiest"
+        out.append(f"The layout orders the noise under {_names(ordered)}: the lattice least "
+                   "noisy, the fully random start noisiest"
                    + (f" (under {_names(rest)} not on every comparison)." if rest else "."))
     apart, close = [], []
     for s in schemes:
@@ -294,11 +294,11 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
         if r:
             (apart if min(r) > cfg.claim_clear_ratio else close).append((s, times_range(r)))
     if apart or close:
-        text = "The field error tells the layouts apart "
+        text = "It tells the field errors apart "
         text += (f"under {_names([s for s, _ in apart])} (random "
                  + " and ".join(t for _, t in apart) + " the lattice's)") if apart else "nowhere"
         if close:
-            text += (f"{' but' if apart else ';'} not under {_names([s for s, _ in close], 'or')}"
+            text += (f"{',' if apart else ';'} not under {_names([s for s, _ in close], 'or')}"
                      " (" + " and ".join(t for _, t in close) + ")")
         out.append(text + ".")
     n = next(iter(sorted({int(x) for x in groups.loc[groups["start"] == "relaxed", "n"]})),
@@ -318,17 +318,15 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
         also = (f"; under {_names(pseudo)} the pseudo-random start has a lower field "
                 "error than the lattice at every n ≥ " + str(cfg.claim_min_n)) if pseudo else ""
         said = []
-        for group, how in ((better, "has a lower field error than"),
-                           (level, "reaches the field error of"),
-                           (worse, "keeps a larger field error than")):
+        for group, how in ((better, "beats the lattice's field error"),
+                           (level, "reaches the lattice's field error"),
+                           (worse, "stays above the lattice's field error")):
             if group:
-                vals = "; ".join(f"{_pair(a, b)} U" + (f" under {s}" if len(group) > 1 else "")
-                                 for s, a, b in group)
-                said.append(f"{how} the lattice under {_names([s for s, _, _ in group])} "
-                            f"({vals})")
+                vals = "; ".join(f"{_pair(a, b)} U" for s, a, b in group)
+                said.append(f"{how} under {_names([s for s, _, _ in group])} ({vals})")
         if said:
-            out.append(f"A pre-relaxed random {n}² start "
-                       + ", and ".join(said) + f"{also}.")
+            out.append(f"Pre-relaxed, a random {n}² start " + ", but ".join(said)
+                       + f"{also}.")
     best = [s for s in schemes if verdict(s, 6) == "reproduced"]
     not_best = [s for s in schemes if verdict(s, 6) in ("not reproduced", "partly reproduced")]
     held_counts = {s: int((claims.loc[claims["scheme"] == s, "verdict"] == "reproduced").sum())
@@ -336,9 +334,8 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
     counts = ", ".join(f"{s} {k}" for s, k in held_counts.items())
     if best or not_best:
         held = f"holds under {_names(best)}" if best else "holds under no scheme"
-        out.append(f"The paper's recommendation, a regular fine layout for the best overall "
-                   f"result, {held}"
-                   + (f" and not under {_names(not_best, 'or')}" if best and not_best else "")
+        out.append(f"The paper's recommendation (a regular fine layout is best) {held}"
+                   + (f", not under {_names(not_best, 'or')}" if best and not_best else "")
                    + f"; claims reproduced of six: {counts}.")
     return out
 

@@ -247,6 +247,21 @@ def gather(
     return context
 
 
+MERGED_SPACING = 1e-3  # fluid particles closer than this many spacings have merged
+
+
+def _merged_runs(sub: pd.DataFrame) -> list[str]:
+    """The runs of one scheme whose fluid particles came closer than MERGED_SPACING spacings
+    at some time (history_min_distance_over_spacing)."""
+    col = "history_min_distance_over_spacing"
+    if col not in sub:
+        return []
+    low = sub[pd.to_numeric(sub[col], errors="coerce") < MERGED_SPACING]
+    return [f"{r['distribution']}_{int(r['n'])}"
+            + ("" if r.get("start", "layout") == "layout" else f"_{r['start']}")
+            for _, r in low.iterrows()]
+
+
 def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
                    timestep: Mapping[str, Any], numbers: Mapping[str, str],
                    cfg: Any) -> dict[str, Any]:
@@ -283,6 +298,10 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
         if d.hot:
             facts.append(f"particles faster than {cfg.hot_speed:g} U at the end: " + ", ".join(
                 f"{name} ({fmt(v, 3)} U)" for name, v in d.hot))
+        merged = _merged_runs(sub)
+        if merged:
+            facts.append("fluid particles merge (two closer than 1e-3 Δ) during "
+                         + ", ".join(merged) + ": the verdicts do not flag it yet")
         out.append({"scheme": s, "facts": facts, "affected": entry["affected"],
                     "unsteady": unsteady, "title": entry["title"]})
     return {"schemes": out}

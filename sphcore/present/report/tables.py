@@ -65,8 +65,8 @@ HEALTH_COLUMNS = (
     Col("error_change_last_third", "error change, last third, of the end value", flag="change",
         percent=True),
     Col("kinetic_energy_drift_last10pct", "KE drift, last 10 %", percent=True),
-    Col("min_distance_over_spacing", "min distance, final /Δ"),
-    Col("history_min_distance_over_spacing", "min distance, whole run /Δ"),
+    Col("min_distance_over_spacing", "min distance, final /Δ", flag="distance"),
+    Col("history_min_distance_over_spacing", "min distance, whole run /Δ", flag="distance"),
     Col("masked_fraction", "grid share masked in this run's final state (Shepard sum)",
         percent=True),
     Col("steps_done", "steps"),
@@ -222,6 +222,8 @@ def _health_class(col: Col, value: Any, row: pd.Series, tolerance: float) -> str
                 str(row.get("steady_known")))) else ""
     if col.flag == "change" and isinstance(value, float) and math.isfinite(value):
         return "warn" if abs(value) >= tolerance else ""
+    if col.flag == "distance" and isinstance(value, float) and math.isfinite(value):
+        return "bad" if value < 1e-3 else ""  # merged particles (render.MERGED_SPACING)
     if col.key == "status" and str(value) != "complete":
         return "bad"
     return ""
