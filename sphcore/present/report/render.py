@@ -82,12 +82,18 @@ def report_options(config: Mapping[str, Any]) -> dict[str, Any]:
     """The ``report:`` block with defaults filled in."""
     block = _block(config, "report")
     return {
-        "title": block.get("title", "Regular or random: SPH initial particle distribution "
-                                    "in the lid-driven cavity"),
+        "title": block.get("title") or _schema_default("report", "title"),
         "significant_digits": int(block.get("significant_digits", 4)),
         "captions": {**CAPTIONS, **dict(block.get("captions", {}))},
         "benchmarks_dir": block.get("benchmarks_dir", "benchmarks"),
     }
+
+
+def _schema_default(block: str, key: str) -> str:
+    """The schema's default of ``block.key`` (one source for defaults), '' without a schema."""
+    schema = _schema() or {}
+    return str(schema.get("properties", {}).get(block, {}).get("properties", {})
+               .get(key, {}).get("default", ""))
 
 
 def _schema() -> dict[str, Any] | None:
