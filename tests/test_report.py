@@ -891,3 +891,14 @@ def test_runs_whose_particles_merge_are_named() -> None:
                         for d, n, v in (("regular", 20, 4.4e-8), ("regular", 40, 0.0),
                                         ("random", 40, 0.0011), ("random", 60, 0.46))])
     assert _merged_runs(sub) == ["regular_20", "regular_40"]
+
+
+def test_no_absolute_path_of_the_machine_in_the_report(study: dict) -> None:
+    """The report names its configuration files, figures and runs by the project's relative
+    paths, never by where this machine keeps them (here a temporary folder and the checkout)."""
+    from pypdf import PdfReader
+
+    pdf = " ".join(p.extract_text() or "" for p in PdfReader(study["out"] / "summary.pdf").pages)
+    for text in (study["html"], pdf):
+        for where in (str(ROOT), str(study["root"]), str(Path.home())):
+            assert where not in text
