@@ -35,6 +35,7 @@ STEPS = 3000  # long enough to be killed mid-run from a polling loop at 20^2 ...
 # steps (t = 0.87 s): its runs here stop short of that
 SCHEME_STEPS = {name: STEPS for name in SCHEME_NAMES} | {"delta": 1400}
 EVERY = 150
+PACK_ITERS = 30000  # packing iterations of the killed packing: long enough to kill mid-run
 SNAPSHOT_EVERY = 500
 N = 20
 
@@ -192,19 +193,21 @@ def test_a_killed_packing_resumes_bit_for_bit(tmp_path: Path) -> None:
     write_initial(case, params, initial)
     packed_case = CaseSpec("random", N, seed=5, start="packed")
     whole = tmp_path / "whole.h5"
-    # a tolerance no descent reaches: it runs all its iterations, long enough to kill
-    pack_case(packed_case, params, initial, whole, tolerance=1e-30, max_iterations=3000,
+    # a tolerance no descent reaches: it runs all its iterations, long enough to kill (a
+    # packing iteration is cheap: 3000 of them at 20^2 ended within the kill's 0.25 s delay
+    # on a fast machine)
+    pack_case(packed_case, params, initial, whole, tolerance=1e-30, max_iterations=PACK_ITERS,
               checkpoint_every=10**9)
     out = tmp_path / "killed" / "packed.h5"
     code = PRELUDE + f"""
 from sphcore.cavity.packing import pack_case
 pack_case(CaseSpec("random", {N}, seed=5, start="packed"), params_from_dict({{"scheme":
           "delta", "steps": {STEPS}}}), "{initial}", "{out}", tolerance=1e-30,
-          max_iterations=3000, checkpoint_every={EVERY})
+          max_iterations={PACK_ITERS}, checkpoint_every={EVERY})
 """
-    kill_at_random_step(code, checkpoint_path(out), 3000)
+    kill_at_random_step(code, checkpoint_path(out), PACK_ITERS)
     assert not out.exists()
-    pack_case(packed_case, params, initial, out, tolerance=1e-30, max_iterations=3000,
+    pack_case(packed_case, params, initial, out, tolerance=1e-30, max_iterations=PACK_ITERS,
               checkpoint_every=EVERY, resume=True)
     assert_same_run_file(whole, out)
 
