@@ -232,7 +232,7 @@ def test_no_axis_of_the_study_figures_is_labelled_with_a_column_name():
     profiles = pd.concat([A.profile_frame(c) for c in cases], ignore_index=True)
     figs = F.study_figures(cases, metrics, profiles, ("regular", "pseudorandom", "random"),
                            (8, 10), reference=None, relax_curves={})
-    from sphcore.present.figures.extra import fig_schemes
+    from sphcore.present.figures.headline import fig_schemes
 
     figs["fig_schemes"] = fig_schemes(metrics.assign(scheme="paper"))
     columns = set(metrics.columns)

@@ -718,10 +718,10 @@ def test_the_answer_names_the_case_groups_whose_runs_diverged() -> None:
         {"scheme": "tvf", "distribution": "random", "n": 80, "relaxed": False, "runs": 10,
          "complete": 10, "max_speed_over_U": 1.0}])
     quiet = Doubt(unsteady=[], runs=11, hot=[], over_limit={}, groups=set())
-    paper = health_sentence(quiet, [], groups, "paper", 0.05, 2.0)
+    paper = health_sentence(quiet, [], groups, "paper", 2.0)
     assert "Runs diverged (a particle left the domain): 5 of 10 random 80²" in paper
     assert "regular" not in paper
-    assert "diverged" not in health_sentence(quiet, [], groups, "tvf", 0.05, 2.0)
+    assert "diverged" not in health_sentence(quiet, [], groups, "tvf", 2.0)
 
 
 def test_every_caption_has_one_source() -> None:

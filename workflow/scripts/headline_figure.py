@@ -1,6 +1,6 @@
 """Rule headline_figure: the figures that show both schemes side by side: error and noise
 against n (fig_schemes) and over time (fig_over_time), PNG and PDF
-(sphcore.present.figures.extra)."""
+(sphcore.present.figures.headline)."""
 
 import _repo_path  # noqa: F401 (sphcore from this checkout, e.g. under --use-conda)
 import matplotlib
@@ -13,7 +13,7 @@ from sphcore.post.config import PostConfig, config_subset  # noqa: E402
 from sphcore.post.study_tables import quoted_metrics  # noqa: E402
 from sphcore.post.tables import one_regime  # noqa: E402
 from sphcore.present.figures.assemble import save_figure  # noqa: E402
-from sphcore.present.figures.extra import fig_over_time, fig_schemes  # noqa: E402
+from sphcore.present.figures.headline import fig_over_time, fig_schemes  # noqa: E402
 from sphcore.runtime.logs import step_logging  # noqa: E402
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)

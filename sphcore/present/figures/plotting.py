@@ -109,3 +109,12 @@ def _line_axes(ax: Axes, line: str) -> None:
         ax.set_ylabel(value)
         ax.set_xlim(0, 1)
     ax.grid(alpha=0.3)
+
+
+def artefact_runs(df: pd.DataFrame) -> pd.Series:
+    """True for the rows whose run belongs to an artefact group (the tables' ``artefact``
+    column, bool or its CSV text); all False without the column."""
+    if "artefact" not in df:
+        return pd.Series(False, index=df.index)
+    return df["artefact"].astype(str).str.lower().eq("true")
+

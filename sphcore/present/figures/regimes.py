@@ -7,7 +7,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from sphcore.post.regimes import quoted_resolutions
-from sphcore.present.figures.extra import _label_scheme_panel
+from sphcore.present.figures.headline import _label_scheme_panel
 from sphcore.present.figures.plotting import _grid_figure
 
 REGIME_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b")

@@ -183,8 +183,7 @@ def scheme_sentences(groups: pd.DataFrame, scheme: str, cfg: Any, doubt: Doubt,
                "also separates the layouts")
         out.append(f"The field error {how}: "
                    f"{_ratio_sentence('error', err, where)}{aside('error', ERROR)}.")
-    out.append(health_sentence(doubt, affected, groups, scheme, cfg.steady_tolerance,
-                               cfg.hot_speed))
+    out.append(health_sentence(doubt, affected, groups, scheme, cfg.hot_speed))
     return out
 
 

@@ -10,11 +10,11 @@ from typing import Any
 
 import pandas as pd
 
+from sphcore.post.claim_sample import NOISE
 from sphcore.present.report.health import _num2
 from sphcore.present.report.tables import LAYOUT_NAMES
 
 BIAS = "profile_bias_over_U"
-NOISE = "profile_noise_over_U"
 # a layout's centreline error is "coherent" when its bias is this many times its noise
 COHERENT_RATIO = 3.0
 

@@ -30,7 +30,7 @@ def _num2(x: float) -> str:
 
 
 def health_sentence(doubt: Doubt, affected: Sequence[int], groups: pd.DataFrame,
-                    scheme: str, tolerance: float, hot_speed: float) -> str:
+                    scheme: str, hot_speed: float) -> str:
     """One sentence on the artefacts and the steadiness of a scheme's runs, with the claims
     resting on the artefacts."""
     items = []

@@ -42,7 +42,7 @@ from sphcore.present.report.setup import (
     study_summary,
     timestep_section,
 )
-from sphcore.present.report.tables import case_groups, metrics_table
+from sphcore.present.report.tables import MERGED_SPACING, case_groups, metrics_table
 
 log = logging.getLogger(__name__)
 
@@ -253,9 +253,6 @@ def gather(
     return context
 
 
-MERGED_SPACING = 1e-3  # fluid particles closer than this many spacings have merged
-
-
 def _merged_runs(sub: pd.DataFrame) -> list[str]:
     """The runs of one scheme whose fluid particles came closer than MERGED_SPACING spacings
     at some time (history_min_distance_over_spacing)."""
@@ -306,7 +303,7 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
                 f"{name} ({fmt(v, 3)} U)" for name, v in d.hot))
         merged = _merged_runs(sub)
         if merged:
-            facts.append("fluid particles merge (two closer than 1e-3 Δ) during "
+            facts.append(f"fluid particles merge (two closer than {MERGED_SPACING:g} Δ) during "
                          + ", ".join(merged) + ": the verdicts do not flag it yet")
         out.append({"scheme": s, "facts": facts, "affected": entry["affected"],
                     "unsteady": unsteady, "title": entry["title"]})

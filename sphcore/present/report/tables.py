@@ -22,6 +22,7 @@ from sphcore.present.report.formatting import (
 )
 
 KEYS = ["scheme", "distribution", "n", "relaxed"]
+MERGED_SPACING = 1e-3  # fluid particles closer than this many spacings have merged
 LAYOUT_NAMES = {"regular": "regular", "pseudorandom": "pseudo-random", "random": "random"}
 LAYOUT_ORDER = {"regular": 0, "pseudorandom": 1, "random": 2}
 
@@ -223,7 +224,7 @@ def _health_class(col: Col, value: Any, row: pd.Series, tolerance: float) -> str
     if col.flag == "change" and isinstance(value, float) and math.isfinite(value):
         return "warn" if abs(value) >= tolerance else ""
     if col.flag == "distance" and isinstance(value, float) and math.isfinite(value):
-        return "bad" if value < 1e-3 else ""  # merged particles (render.MERGED_SPACING)
+        return "bad" if value < MERGED_SPACING else ""
     if col.key == "status" and str(value) != "complete":
         return "bad"
     return ""
