@@ -135,3 +135,31 @@ def test_relaxation_that_has_not_settled_stops_at_max_steps(tmp_path) -> None:
     assert attrs["lid_speed_during_relaxation"] == 0.0
     np.testing.assert_array_equal(walls_v, 0.0)
     assert json.loads(attrs["params"])["lid_speed"] == PaperParams().lid_speed
+
+
+def test_the_lid_at_rest_flow_is_read_from_the_relaxation_file(tmp_path) -> None:
+    """The report's lid-at-rest flow (present/report/coherent.rest_flow) from a real `tvf`
+    relaxation of a random 10^2 layout: its RMS speed at the last step, taken from the kinetic
+    energy, equals the RMS of the final fluid velocities computed directly; the density of a
+    disordered layout by kernel summation is not rho0 at the first step. Under `delta` the same
+    layout stays at rest at rho0."""
+    from sphcore.present.report.coherent import rest_flow
+    from sphcore.schemes.delta.params import DeltaParams
+    from sphcore.schemes.tvf.params import TVFParams
+
+    case = CaseSpec("random", 10, seed=3)
+    params = TVFParams()
+    data = relax_case(case, params, tmp_path / "tvf.h5", ke_fraction=1e-6, max_steps=40,
+                      min_steps=40, progress=False)
+    flow = rest_flow(tmp_path / "tvf.h5")
+    v = data.final["v"][: data.attrs["n_fluid"]]
+    direct = math.sqrt(float(np.mean(np.sum(v**2, axis=1)))) / params.lid_speed
+    assert flow["time"][-1] == pytest.approx(40 * data.attrs["dt"], rel=1e-12)
+    assert flow["speed"][-1] == pytest.approx(direct, rel=1e-9) and direct > 0
+    lo, hi = flow["rho"]
+    assert lo < 1.0 < hi
+    relax_case(case, DeltaParams(), tmp_path / "delta.h5", ke_fraction=1e-6, max_steps=40,
+               min_steps=8, progress=False)
+    still = rest_flow(tmp_path / "delta.h5")
+    assert not np.any(still["speed"] > 0) and still["rho"] == (1.0, 1.0)
+    assert rest_flow(tmp_path / "missing.h5") is None

@@ -797,6 +797,37 @@ def test_a_bias_far_above_the_noise_is_named_a_coherent_error() -> None:
     assert "stays at one level" in flat
 
 
+def test_the_lid_at_rest_run_tells_the_start_s_own_flow_from_the_lid_driven_one() -> None:
+    """tvf's random 60^2 start at rest moves at 2.0, 0.35, 0.11 U RMS at the first, middle and
+    last instant against a field error of 1.8, 0.24, 0.072 U (every ratio within the factor 2):
+    the error is the start's own flow. A rest flow a tenth of the error is not; a start that
+    does not move at rest leaves the lid-driven flow; a rest run that ended before the last
+    instant is compared where it ran."""
+    import numpy as np
+
+    from sphcore.present.report.coherent import coherent_sentences
+
+    series = _bias_series([0.78, 0.6, 0.35, 0.2, 0.099], 0.016)
+    series["rms_abs_error_over_U"] = [1.8, 0.9, 0.24, 0.12, 0.072]
+    t = 0.015 * np.arange(1, 6)  # the instants of the series, in seconds
+    own = {"time": t, "speed": np.array([2.0, 1.0, 0.35, 0.2, 0.11]), "rho": (0.34, 2.7)}
+    (text,) = coherent_sentences(series, ["tvf"], 60, 3, rest={"tvf": own})
+    assert "ranging from 0.34 ρ0 to 2.7 ρ0: at t = 0.015, 0.045, 0.075 s its RMS speed is " \
+        "2, 0.35, 0.11 U, against the sheared run's field error of 1.8, 0.24, 0.072 U." in text
+    assert "the start's own flow" in text
+    small = {**own, "speed": own["speed"] / 10}
+    (weak,) = coherent_sentences(series, ["tvf"], 60, 3, rest={"tvf": small})
+    assert "does not account for the error alone" in weak and "own flow, set" not in weak
+    still = {"time": t, "speed": np.zeros(5), "rho": (1.0, 1.0)}
+    (eq,) = coherent_sentences(series, ["tvf"], 60, 3, rest={"tvf": still})
+    assert "does not move, its density 1 ρ0 everywhere" in eq and "lid-driven flow" in eq
+    short = {"time": t[:3], "speed": own["speed"][:3], "rho": (0.34, 2.7)}
+    (cut,) = coherent_sentences(series, ["tvf"], 60, 3, rest={"tvf": short})
+    assert "at t = 0.015, 0.045 s its RMS speed is 2, 0.35 U" in cut
+    (plain,) = coherent_sentences(series, ["tvf"], 60, 3)
+    assert "lid at rest" not in plain
+
+
 def test_a_rise_at_an_artefact_resolution_is_not_put_on_the_bias() -> None:
     """The lattice's field error rises 0.036 -> 0.049 U from 60^2 to 80^2 while its bias stays
     at 0.019 -> 0.0195 U and the 80^2 runs are artefacts: the sentence says so and gives the

@@ -43,6 +43,14 @@ def history_curve(history: Mapping[str, np.ndarray], length: float, lid_speed: f
     return t * lid_speed / length, ke / (0.5 * rho0 * lid_speed**2 * length**2)
 
 
+def rms_speed_over_U(kinetic_energy: np.ndarray, particle_mass: float, n_fluid: int,
+                     lid_speed: float) -> np.ndarray:
+    """The fluid's RMS speed / U from its kinetic energy [J/m] (n_fluid particles of one mass
+    [kg/m], E = m sum |v|^2 / 2, so v_rms = sqrt(2 E / (m n_fluid)))."""
+    ke = np.asarray(kinetic_energy, dtype=float)
+    return np.sqrt(2.0 * ke / (particle_mass * n_fluid)) / lid_speed
+
+
 def case_history_curve(fields: CaseFields) -> tuple[np.ndarray, np.ndarray]:
     """``history_curve`` of a case."""
     m = fields.meta

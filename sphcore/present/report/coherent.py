@@ -1,22 +1,33 @@
 """The random start's coherent error: where a layout's centreline error is mostly bias (a
-large-scale flow error) rather than noise, how large it is at the fine resolution and how it
-changes over the run, from the metrics over time (the bias section of the report)."""
+large-scale flow error) rather than noise, how large it is at the fine resolution, how it
+changes over the run (metrics over time), and what the same start does with the lid at rest
+(its pre-relaxation run), which tells the start's own flow from the lid-driven one (the bias
+section of the report)."""
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
+from sphcore.files.runs import read_run
 from sphcore.post.claim_sample import NOISE
+from sphcore.post.metrics import rms_speed_over_U
+from sphcore.present.report.formatting import PathLike
 from sphcore.present.report.health import _num2
 from sphcore.present.report.tables import LAYOUT_NAMES
 
 BIAS = "profile_bias_over_U"
+FIELD_ERROR = "rms_abs_error_over_U"
 # a layout's centreline error is "coherent" when its bias is this many times its noise
 COHERENT_RATIO = 3.0
+# the start's own flow (lid at rest) accounts for the error when, at every instant compared,
+# the two agree within this factor
+OWN_FLOW_FACTOR = 2.0
 
 
 def bias_over_time(series: pd.DataFrame, scheme: str, distribution: str, n: int
@@ -26,15 +37,69 @@ def bias_over_time(series: pd.DataFrame, scheme: str, distribution: str, n: int
     keep = series[(series["scheme"] == scheme) & (series["distribution"] == distribution)
                   & (series["n"] == n) & (series["start"] == "layout")
                   & (series["status"] == "complete")]
-    return keep.groupby("instant").agg(t=("time_s", "mean"), bias=(BIAS, "mean"),
-                                       noise=(NOISE, "mean")).reset_index()
+    agg = {"t": ("time_s", "mean"), "bias": (BIAS, "mean"), "noise": (NOISE, "mean")}
+    if FIELD_ERROR in keep:
+        agg["error"] = (FIELD_ERROR, "mean")
+    return keep.groupby("instant").agg(**agg).reset_index()
+
+
+def rest_flow(path: PathLike) -> dict[str, Any] | None:
+    """What a start does with the lid at rest, from its pre-relaxation run file (the scheme
+    unchanged, lid speed 0): the history's time [s] and fluid RMS speed / U (U the sheared
+    run's lid speed), and the fluid density range / rho0 at the first step. None when the
+    file cannot be read or has no history."""
+    try:
+        run = read_run(path, snapshots=False)
+        attrs, hist = run.attrs, run.history
+        params = json.loads(attrs.get("params", "{}"))
+        t = np.asarray(hist["time"], dtype=float)
+        speed = rms_speed_over_U(hist["kinetic_energy"], float(attrs["particle_mass"]),
+                                 int(attrs["n_fluid"]), float(params["lid_speed"]))
+        rho0 = float(params["rho0"])
+        rho = (float(hist["rho_min"][0]) / rho0, float(hist["rho_max"][0]) / rho0)
+    except (OSError, ValueError, KeyError, TypeError, IndexError):
+        return None
+    if t.size == 0:
+        return None
+    return {"time": t, "speed": speed, "rho": rho}
+
+
+def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> str:
+    """What the lid-at-rest run says of the error at the instants ``picks``."""
+    f = _num2
+    t, speed = rest["time"], rest["speed"]
+    lo, hi = rest["rho"]
+    density = (f"its density {lo:.3g} ρ0 everywhere at the first step" if hi - lo < 1e-9 else
+               f"its density at the first step ranging from {lo:.2g} ρ0 to {hi:.2g} ρ0")
+    if not np.any(speed > 0):
+        return (f"With the lid at rest (this start's pre-relaxation run) the layout does not "
+                f"move, {density}: a start at rest is an equilibrium of the scheme, so the "
+                f"error is the lid-driven flow computed on the disordered layout.")
+    covered = [p for p in picks if p["t"] <= t[-1] * (1 + 1e-9)]
+    if not covered or "error" not in covered[0]:
+        return ""
+    own = [float(np.interp(p["t"], t, speed)) for p in covered]
+    errs = [float(p["error"]) for p in covered]
+    times = ", ".join(f"{p['t']:.3g}" for p in covered)
+    moved = (f"With the lid at rest (this start's pre-relaxation run) the same layout moves by "
+             f"itself, {density}: at t = {times} s its RMS speed is "
+             f"{', '.join(f(o) for o in own)} U, against the sheared run's field error of "
+             f"{', '.join(f(e) for e in errs)} U. ")
+    agree = all(e > 0 and 1 / OWN_FLOW_FACTOR <= o / e <= OWN_FLOW_FACTOR
+                for o, e in zip(own, errs, strict=True))
+    if agree:
+        return moved + ("The error is the start's own flow, set off by its density, not an "
+                        "error of the lid-driven flow.")
+    return moved + ("The start's own flow does not account for the error alone.")
 
 
 def coherent_sentences(series: pd.DataFrame | None, schemes: Sequence[str], n: int,
-                       average_last: int, distribution: str = "random") -> list[str]:
-    """One sentence per scheme whose ``distribution`` start at ``n`` has a bias above
-    COHERENT_RATIO times its noise, both the mean over the last ``average_last`` instants:
-    the two values and the bias at the first, middle and last instant."""
+                       average_last: int, distribution: str = "random",
+                       rest: Mapping[str, Mapping[str, Any]] | None = None) -> list[str]:
+    """For each scheme whose ``distribution`` start at ``n`` has a bias above COHERENT_RATIO
+    times its noise, both the mean over the last ``average_last`` instants: the two values and
+    the bias at the first, middle and last instant, then, where ``rest`` has the scheme's
+    lid-at-rest run of that start (``rest_flow``), what it says of the error."""
     if series is None or series.empty or not {BIAS, NOISE, "start"} <= set(series.columns):
         return []
     out = []
@@ -54,18 +119,31 @@ def coherent_sentences(series: pd.DataFrame | None, schemes: Sequence[str], n: i
         trend = ("it decays over the run" if last < 0.5 * first else
                  "it grows over the run" if last > 2.0 * first else
                  "it stays at one level over the run")
-        out.append(f"Under {s} the {name} start's centreline error at {n}² is a coherent, "
-                   f"large-scale error, not noise: its bias is {f(bias)} U against "
-                   f"{f(noise)} U noise, and {trend} ({path}).")
+        text = (f"Under {s} the {name} start's centreline error at {n}² is a coherent, "
+                f"large-scale error, not noise: its bias is {f(bias)} U against "
+                f"{f(noise)} U noise, and {trend} ({path}).")
+        if rest and s in rest:
+            text = f"{text} {_rest_sentence(rest[s], picks)}".rstrip()
+        out.append(text)
     return out
 
 
 def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: Any,
-                     resolutions: Sequence[int]) -> dict[str, Any]:
-    """The sentences at the claims' fine resolution (``claim_fine_n``, else the finest)."""
+                     resolutions: Sequence[int],
+                     relax_files: Mapping[str, PathLike] | None = None,
+                     distribution: str = "random") -> dict[str, Any]:
+    """The sentences at the claims' fine resolution (``claim_fine_n``, else the finest), with
+    the lid-at-rest runs among ``relax_files`` ("{scheme}/{case}": relax.h5) of that start."""
     ns = sorted(int(n) for n in resolutions)
     if not ns:
         return {"sentences": [], "n": None}
     n = cfg.claim_fine_n if cfg.claim_fine_n in ns else ns[-1]
-    return {"sentences": coherent_sentences(series, schemes, n, cfg.claim_average_last),
+    rest = {}
+    for s in schemes:
+        path = (relax_files or {}).get(f"{s}/{distribution}_{n}_relaxed")
+        flow = rest_flow(path) if path is not None else None
+        if flow is not None:
+            rest[s] = flow
+    return {"sentences": coherent_sentences(series, schemes, n, cfg.claim_average_last,
+                                            distribution, rest),
             "n": n}

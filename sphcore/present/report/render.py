@@ -235,7 +235,7 @@ def gather(
         "tables": tables,
         "doubts": doubts_context(groups, answer, timestep, numbers, post_config(config)),
         "bias": bias_context(groups, schemes, cfg, artefacts=artefacts),
-        "coherent": coherent_context(series_df, schemes, cfg, resolutions),
+        "coherent": coherent_context(series_df, schemes, cfg, resolutions, relax_files),
         "n_seeds": n_seeds,
         "relaxation": relaxation,
         "sensitivity": sensitivity_ctx,
