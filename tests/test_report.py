@@ -24,7 +24,13 @@ from sphcore.files.runs import RunData, write_run
 from sphcore.post.config import PostConfig
 from sphcore.post.study_tables import final_metrics, quoted_metrics, seed_summary
 from sphcore.post.verdicts import evaluate_per_scheme
-from sphcore.present.names import CAPTIONS, FIGURE_NAMES, FIGURE_SUBJECTS, HEADLINE_NAMES
+from sphcore.present.names import (
+    CAPTIONS,
+    FIGURE_NAMES,
+    FIGURE_SUBJECTS,
+    HEADLINE_NAMES,
+    SCHEME_TITLES,
+)
 from sphcore.present.report import provenance
 from sphcore.present.report.formatting import PRINT_WIDTH_MM, column_formatter, fmt
 from sphcore.present.report.page_layout import layout_problems, page_facts
@@ -367,6 +373,27 @@ def test_pdf_prints_the_figures_as_made_and_the_page_carries_palette_copies(stud
     shown = [Image.open(io.BytesIO(base64.b64decode(s.split(",", 1)[1])))
              for s in _parse(study).imgs if s.startswith("data:image/png;base64,")]
     assert shown and all(im.mode == "P" for im in shown)
+
+
+def test_a_picture_two_schemes_share_is_shown_once_with_both_labels(tmp_path: Path) -> None:
+    """The initial layouts under tvf and delta are the same picture (same fluid layout, same
+    walls): the figure shows it once, labelled b and c with both titles; paper's differs."""
+    import shutil
+
+    from sphcore.present.report.sections import figures_section
+
+    three = ("paper", "tvf", "delta")
+    figs = {f"{s}/fig1_initial": tmp_path / s / "fig1_initial.png" for s in three}
+    _png(figs["paper/fig1_initial"], FIGURE_SHAPES["fig1_initial"], "lines")
+    _png(figs["tvf/fig1_initial"], FIGURE_SHAPES["fig1_initial"], "lattice")
+    figs["delta/fig1_initial"].parent.mkdir(parents=True)
+    shutil.copy(figs["tvf/fig1_initial"], figs["delta/fig1_initial"])
+    ctx = figures_section(figs, {}, list(three), [], 1, None, 60)
+    (fig,) = [f for f in ctx["per_scheme"] if f["name"] == "fig1_initial"]
+    number = fig["number"].removeprefix("Figure ")
+    assert [p["label"] for p in fig["panels"]] == [f"Figure {number}a",
+                                                   f"Figure {number}b, {number}c"]
+    assert fig["panels"][1]["title"].endswith(f" and {SCHEME_TITLES['delta']}")
 
 
 def test_missing_figure_is_noted(study: dict) -> None:

@@ -226,11 +226,21 @@ def figures_section(figures: Mapping[str, PathLike | None], captions: Mapping[st
         caption = captions.get(name, "") + seeds_note(name, n_seeds)
         panels = []
         sizes = []
+        shown: dict[str, dict[str, Any]] = {}  # PNG bytes -> the panel already showing them
         for k, s in enumerate(schemes):
             key = f"{s}/{name}"
             entry = {"scheme": s, "title": SCHEME_TITLES.get(s, s), "letter": "abcdefgh"[k],
                      **_png_entry(figures.get(key), key, notes, key)}
+            entry["label"] = f"Figure {number}{entry['letter']}"
+            if entry["src"] and entry["src"] in shown:
+                # the same picture under two schemes (the initial layouts under tvf and
+                # delta, with the same walls): shown once, labelled with both
+                first = shown[entry["src"]]
+                first["label"] += f", {number}{entry['letter']}"
+                first["title"] += f" and {entry['title']}"
+                continue
             if entry["src"]:
+                shown[entry["src"]] = entry
                 size = png_size(figures[key])
                 sizes.append(size)
                 # stacked panels: each short enough that all of a figure's fit one page
