@@ -123,8 +123,16 @@ def test_history_convergence_relaxation_reference():
                "t": np.linspace(0, 1, 5), "ke": np.linspace(0, 0.1, 5)}
               for d in ("regular", "random") for n in (10, 12)]
     fig = F.fig_history(curves)
-    assert len(panels(fig)) == 3 and "t U/L" in texts(fig) and "pseudorandom: no run" in \
+    assert len(panels(fig)) == 3 and "time t [s]" in texts(fig) and "pseudorandom: no run" in \
         texts(fig)
+    # the curve's time stays in seconds, as every instant the report quotes; the energy is
+    # divided by the lid's, rho0 U^2 L^2 / 2 = 1000 * (2e-3)^2 * (1e-3)^2 / 2 = 2e-9 J/m
+    from sphcore.post.metrics import history_curve
+
+    t, ke = history_curve({"time": np.array([0.05, 0.1]), "kinetic_energy": np.array([1e-9,
+                           4e-9])}, 1e-3, 2e-3, 1000.0)
+    np.testing.assert_allclose(t, [0.05, 0.1], rtol=0)
+    np.testing.assert_allclose(ke, [0.5, 2.0], rtol=1e-12)
 
     cases = [(d, n, False) for d in ("regular", "random") for n in (20, 40, 80)]
     fig = F.fig_convergence(metrics_frame(cases))

@@ -36,11 +36,12 @@ def _nanmax(values: np.ndarray) -> float:
 
 def history_curve(history: Mapping[str, np.ndarray], length: float, lid_speed: float,
                   rho0: float) -> tuple[np.ndarray, np.ndarray]:
-    """Kinetic-energy history non-dimensional: (t U / L, E_k / (rho0 U^2 L^2 / 2)) from a run
-    history (time [s], kinetic_energy [J/m]); empty arrays when the history has no energy."""
+    """Kinetic-energy history for the figures: (t [s], E_k / (rho0 U^2 L^2 / 2)) from a run
+    history (time [s], kinetic_energy [J/m]), time in seconds as every instant the report
+    quotes; empty arrays when the history has no energy."""
     ke = np.asarray(history.get("kinetic_energy", []), dtype=float)
     t = np.asarray(history.get("time", np.arange(ke.size)), dtype=float)
-    return t * lid_speed / length, ke / (0.5 * rho0 * lid_speed**2 * length**2)
+    return t, ke / (0.5 * rho0 * lid_speed**2 * length**2)
 
 
 def rms_speed_over_U(kinetic_energy: np.ndarray, particle_mass: float, n_fluid: int,

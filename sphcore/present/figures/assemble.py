@@ -99,7 +99,7 @@ def study_figures(cases: Sequence[CaseFields], metrics: pd.DataFrame, profiles: 
 
     ``cases``: the fields of every case; ``metrics`` / ``profiles``: the aggregate tables;
     ``reference``: (grid, u/U, v/U, vortex centre) for fig_reference (a note when None);
-    ``relax_curves``: {relaxed case id: (t U/L, E_k / E_lid)} of the relaxation runs.
+    ``relax_curves``: {relaxed case id: (time [s], E_k / E_lid)} of the relaxation runs.
     The paper's figures use the unrelaxed case of the lowest seed per (distribution, n); a
     panel whose case is missing is left blank with a note.
     """

@@ -37,7 +37,7 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
     at 80^2 single particles near the top-right corner flare up to hundreds of U for a few
     steps, which a linear axis would show as the only feature.
 
-    ``curves``: mappings with keys case_id, distribution, n, relaxed, t (t U/L),
+    ``curves``: mappings with keys case_id, distribution, n, relaxed, t (time [s]),
     ke (E_k / (rho0 U^2 L^2 / 2)).
     """
     fig, axes = _grid_figure(1, len(distributions), panel=3.0)
@@ -54,7 +54,7 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
             ax.plot(c["t"], c["ke"], ls="--" if c["relaxed"] else "-",
                     color=colour[int(c["n"])], lw=1.0, label=str(c["case_id"]))
         ax.set_title(NAMES.get(d, d), fontsize=10)
-        ax.set_xlabel("t U/L")
+        ax.set_xlabel("time t [s]")
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
@@ -126,7 +126,7 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
     regular case at the same n, and the relaxation-phase kinetic energy.
 
     ``cases``: {"relaxed": id, "unrelaxed": id, "regular": id} (None where absent);
-    ``relax_curve``: (t U/L, E_k / (rho0 U^2 L^2 / 2)) of the relaxation run, if any.
+    ``relax_curve``: (time [s], E_k / (rho0 U^2 L^2 / 2)) of the relaxation run, if any.
     """
     fig, axes = _grid_figure(2, 2, panel=3.0)
     style = {"relaxed": COLOURS["relaxed"], "unrelaxed": COLOURS["random"],
@@ -176,7 +176,7 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
     else:
         ax.plot(relax_curve[0], relax_curve[1], color=COLOURS["relaxed"])
         ax.set_yscale("log" if np.nanmin(relax_curve[1]) > 0 else "linear")
-        ax.set_xlabel("t U/L (relaxation phase)")
+        ax.set_xlabel("time in the relaxation t [s]")
         ax.set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")
         ax.set_title("Kinetic energy during relaxation", fontsize=9)
         ax.grid(alpha=0.3)
