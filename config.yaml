@@ -105,7 +105,7 @@ postprocessing:
   claim_min_n: 40          # claims 1, 2, 6 use only n >= this (the paper discards 20^2)
   claim_fine_n: 60         # smallest n that counts as "fine" (claim 6)
   claim_order_ratio: 1.0   # "noisier": noise ratio above this (claims 1, 2)
-  claim_clear_ratio: 1.2   # "clearly larger error": ratio above this (claim 3)
+  claim_clear_ratio: 1.2   # "clearly": a ratio above this (claim 3; one seed in claim 6)
   claim_worse_ratio: 1.05  # "lowers the quality": error ratio above this (claim 4)
   claim_improvement: 0.10  # relaxed error lower by more than this fraction = improvement (claim 5)
   spin_up_s: 0.05          # claims are judged at every stored instant from this time on [s]

@@ -385,7 +385,8 @@ class TestClaim3:
 class TestClaim4:
     """docs/postprocessing.md, "Claim 4": per layout, error(d, 80)/error(d, 60) >
     claim_worse_ratio (1.25 here), a divergence at 80² more often than at 60² counting as
-    worse; then random's ratio the largest; partly reproduced when some layouts show it."""
+    worse; then random's ratio the largest, not testable where no layout is worse; partly
+    reproduced when some layouts show it."""
 
     section = "Claim 4"
     rules = (verdicts.claim_fine,)
@@ -406,9 +407,13 @@ class TestClaim4:
         # every layout worse, random the most
         ({"regular": 1.375, "pseudorandom": 1.375, "random": 1.75}, ["yes"] * 3,
          (1.75, 1.375, "yes"), "reproduced"),
-        # no layout worse (and random's ratio not above the others')
+        # no layout worse: which one loses most is not testable
         ({"regular": 1.125, "pseudorandom": 1.125, "random": 1.125}, ["no"] * 3,
-         (1.125, 1.125, "no"), "not reproduced"),
+         (1.125, 1.125, "not testable"), "not reproduced"),
+        # no layout worse, random's ratio the largest (delta's 0.89, 0.96, 1.03): still
+        # not reproduced, not "partly"
+        ({"regular": 0.875, "pseudorandom": 1.0, "random": 1.125}, ["no"] * 3,
+         (1.125, 1.0, "not testable"), "not reproduced"),
         # at the threshold
         ({"regular": 1.25, "pseudorandom": 1.25, "random": 1.25}, ["undecided"] * 3,
          (1.25, 1.25, "no"), "undecided"),
@@ -544,9 +549,10 @@ class TestClaim5:
 
 class TestClaim6:
     """docs/postprocessing.md, "Claim 6": on each measure the best case (lowest mean over
-    seeds, unrelaxed, n >= claim_min_n = 40) is regular with n >= claim_fine_n (60), beyond the
-    interval of the ratio best-other / best-regular-fine (threshold 1); the verdict combines
-    the primary error and the noise."""
+    seeds, unrelaxed, n >= claim_min_n = 40) is regular with n >= claim_fine_n (60). With
+    seeds the ratio best-other / best-regular-fine decides beyond its interval against 1; with
+    one seed above claim_clear_ratio (2 here) is yes, below 1/2 no, and between the two a tie,
+    undecided. The verdict combines the primary error and the noise."""
 
     section = "Claim 6"
     rules = (verdicts.claim_best,)
@@ -554,12 +560,13 @@ class TestClaim6:
     @staticmethod
     def values(r_err, r_noise):
         """Primary error: regular 40² r_err (the best other), regular 60² 1 (the best fine),
-        regular 80² 1.5 (the worst fine); pseudo-random 2, random 3. Noise: regular 80² 1 (best
-        fine), 60² 1.5, 40² 2; pseudo-random 60² r_noise (the best other), the rest 3.
+        regular 80² 1.5 (the worst fine); pseudo-random 4, random 6. Noise: regular 80² 1 (best
+        fine), 60² 1.5, 40² 4; pseudo-random 60² r_noise (the best other), the rest 6.
         Decoys, both 1/4 on every measure: every 20² case (below claim_min_n) and relaxed
-        random 60². The other error measures: pseudo-random 40² 0.875 below regular's 1."""
+        random 60². The other error measures: pseudo-random 40² 0.375, clearly below regular's
+        1."""
         err = {("regular", 40): r_err, ("regular", 60): 1.0, ("regular", 80): 1.5}
-        noise = {("regular", 40): 2.0, ("regular", 60): 1.5, ("regular", 80): 1.0,
+        noise = {("regular", 40): 4.0, ("regular", 60): 1.5, ("regular", 80): 1.0,
                  ("pseudorandom", 60): r_noise}
         vals = {}
         for n in (20, 40, 60, 80):
@@ -569,44 +576,67 @@ class TestClaim6:
                     continue
                 rest = {m: 1.0 for m in ERROR_MEASURES[1:]}
                 if (d, n) == ("pseudorandom", 40):
-                    rest = {m: 0.875 for m in ERROR_MEASURES[1:]}
+                    rest = {m: 0.375 for m in ERROR_MEASURES[1:]}
                 vals[(d, n, False)] = {
-                    PRIMARY_ERROR: err.get((d, n), {"pseudorandom": 2.0, "random": 3.0}.get(d)),
-                    NOISE: noise.get((d, n), 3.0), **rest}
+                    PRIMARY_ERROR: err.get((d, n), {"pseudorandom": 4.0, "random": 6.0}.get(d)),
+                    NOISE: noise.get((d, n), 6.0), **rest}
         vals[("random", 60, True)] = {m: 0.25 for m in MEASURES}
         return vals
 
     @pytest.mark.parametrize("r_err, r_noise, a_err, a_noise, verdict", [
-        (1.125, 1.125, "yes", "yes", "reproduced"),
-        (0.875, 0.875, "no", "no", "not reproduced"),
-        (1.0, 1.0, "undecided", "undecided", "undecided"),
-        (1.125, 0.875, "yes", "no", "partly reproduced"),
+        (2.5, 2.5, "yes", "yes", "reproduced"),
+        (0.375, 0.375, "no", "no", "not reproduced"),
+        # 12.5 % apart either way, like one seed's 5-11 %: a tie
+        (1.125, 0.875, "undecided", "undecided", "undecided"),
+        # at either edge of the margin
+        (2.0, 0.5, "undecided", "undecided", "undecided"),
+        (2.5, 0.375, "yes", "no", "partly reproduced"),
+        (2.5, 0.875, "yes", "undecided", "undecided"),
     ])
     def test_best_other_against_best_regular_fine(self, r_err, r_noise, a_err, a_noise,
                                                   verdict):
         res = decide(Sample(table(self.values(r_err, r_noise))), CFG, 6)
         assert parts(res, PRIMARY_ERROR) == [
-            ("best other regular_40 / best regular fine regular_60", r_err, 1.0, a_err)]
+            ("best other regular_40 / best regular fine regular_60", r_err, 2.0, a_err)]
         assert parts(res, NOISE) == [
-            ("best other pseudorandom_60 / best regular fine regular_80", r_noise, 1.0,
+            ("best other pseudorandom_60 / best regular fine regular_80", r_noise, 2.0,
              a_noise)]
-        # the other error measures say no (pseudo-random 40² is best there) but do not count
+        # the other error measures say no (pseudo-random 40² is clearly best there) but do
+        # not count
         assert res.by_measure == {PRIMARY_ERROR: VERDICT[a_err],
                                   **{m: "not reproduced" for m in ERROR_MEASURES[1:]},
                                   NOISE: VERDICT[a_noise]}
         assert res.verdict == verdict and res.primary == PRIMARY_ERROR
 
+    def test_a_tie_says_why(self):
+        res = decide(Sample(table(self.values(0.875, 2.5))), CFG, 6)
+        assert [(p.answer, p.why) for p in res.parts if p.measure == PRIMARY_ERROR] == [
+            ("undecided", "a tie within the clear margin")]
+
     def test_an_interval_straddling_the_threshold_leaves_it_undecided(self):
         """Regular 40² error (0.875, 0.875, 1.375, 1.375) on four seeds over regular 60²'s 1:
-        mean 1.125 (still the best other), ratio interval exactly [0.875, 1.375]."""
-        vals = self.values(1.125, 1.125)
+        mean 1.125 (still the best other), ratio interval exactly [0.875, 1.375] across 1."""
+        vals = self.values(2.5, 2.5)
         vals[("regular", 40, False)][PRIMARY_ERROR] = [0.875, 0.875, 1.375, 1.375]
         res = decide(Sample(table(vals, seeds=(1, 2, 3, 4))), CFG, 6)
         p = res.parts[0]
-        assert (p.label, p.ratio.value, p.ratio.lo, p.ratio.hi, p.answer) == (
-            "best other regular_40 / best regular fine regular_60", 1.125, 0.875, 1.375,
+        assert (p.label, p.ratio.value, p.ratio.lo, p.ratio.hi, p.threshold, p.answer) == (
+            "best other regular_40 / best regular fine regular_60", 1.125, 0.875, 1.375, 1.0,
             "undecided")
         assert res.verdict == "undecided"
+
+    def test_with_seeds_a_small_difference_beyond_its_interval_decides(self):
+        """Four seeds: regular 40² error (1.0625, 1.0625, 1.1875, 1.1875) over 1, interval
+        [1.0625, 1.1875] above 1: yes, although within the one-seed margin of 2; pseudo-random
+        60² noise (0.8125, 0.8125, 0.9375, 0.9375) over 1: no, interval [0.8125, 0.9375]."""
+        vals = self.values(2.5, 2.5)
+        vals[("regular", 40, False)][PRIMARY_ERROR] = [1.0625, 1.0625, 1.1875, 1.1875]
+        vals[("pseudorandom", 60, False)][NOISE] = [0.8125, 0.8125, 0.9375, 0.9375]
+        res = decide(Sample(table(vals, seeds=(1, 2, 3, 4))), CFG, 6)
+        assert [(p.ratio.lo, p.ratio.hi, p.threshold, p.answer) for p in res.parts
+                if p.measure in (PRIMARY_ERROR, NOISE)] == [(1.0625, 1.1875, 1.0, "yes"),
+                                                            (0.8125, 0.9375, 1.0, "no")]
+        assert res.verdict == "partly reproduced"
 
 
 # --------------------------------------------------------------------------------------------
@@ -914,22 +944,22 @@ class TestBoundsAndUntestableParts:
         assert decide(Sample(table(vals), artefacts=every), CFG, 4).verdict == "not testable"
 
     def test_an_artefact_group_is_never_the_best_case(self):
-        """Claim 6 (CFG: fine = n >= 60, noise and error): regular 80² has the lowest values
-        (0.5) but is an artefact; the best fine regular case is then regular 60² (1), the best
-        other pseudo-random 40² (1.5): 1.5/1 = 1.5 > 1, yes."""
-        vals = {(d, n, False): {m: 2.0 for m in MEASURES} for d in DISTS for n in (40, 60, 80)}
+        """Claim 6 (CFG: fine = n >= 60, noise and error, margin 2): regular 80² has the
+        lowest values (0.5) but is an artefact; the best fine regular case is then regular 60²
+        (1), the best other pseudo-random 40² (2.5): 2.5/1 = 2.5 > 2, yes."""
+        vals = {(d, n, False): {m: 4.0 for m in MEASURES} for d in DISTS for n in (40, 60, 80)}
         vals[("regular", 80, False)] = {m: 0.5 for m in MEASURES}
         vals[("regular", 60, False)] = {m: 1.0 for m in MEASURES}
-        vals[("pseudorandom", 40, False)] = {m: 1.5 for m in MEASURES}
+        vals[("pseudorandom", 40, False)] = {m: 2.5 for m in MEASURES}
         bad = frozenset({("regular", 80, False)})
         res = decide(Sample(table(vals), artefacts=bad), CFG, 6)
         primary = [p for p in res.parts if p.measure == PRIMARY_ERROR]
         assert [(p.label, p.ratio.value, p.answer) for p in primary] == [
-            ("best other pseudorandom_40 / best regular fine regular_60", 1.5, "yes")]
+            ("best other pseudorandom_40 / best regular fine regular_60", 2.5, "yes")]
         assert res.verdict == "reproduced"
-        # without the artefact mark regular 80² is the best fine case: 1.5/0.5 = 3
+        # without the artefact mark regular 80² is the best fine case: 2.5/0.5 = 5
         plain = decide(Sample(table(vals)), CFG, 6)
-        assert [p.ratio.value for p in plain.parts if p.measure == PRIMARY_ERROR] == [3.0]
+        assert [p.ratio.value for p in plain.parts if p.measure == PRIMARY_ERROR] == [5.0]
 
     def test_the_claim_row_names_the_untestable_parts(self):
         """evaluate: the claims table's not_testable column and the parts' why and bound."""

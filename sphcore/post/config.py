@@ -32,7 +32,7 @@ class PostConfig:
     claim_min_n: int = 40  # resolutions below are "too coarse" and left out of claims 1, 2, 6
     claim_fine_n: int = 60  # "fine" in claim 6 means n >= this
     claim_order_ratio: float = 1.0  # "noisier" (claims 1, 2): noise ratio must exceed this
-    claim_clear_ratio: float = 1.2  # "clearly larger" (claim 3): error ratio must exceed this
+    claim_clear_ratio: float = 1.2  # "clearly" (claims 3, 6): a ratio must exceed this
     claim_worse_ratio: float = 1.05  # "lowers quality" (claim 4): error ratio must exceed this
     claim_improvement: float = 0.10  # "no improvement" (claim 5): not lower by more than this
     spin_up_s: float = 0.05  # claims are judged at every stored instant from this time on [s]

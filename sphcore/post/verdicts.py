@@ -190,6 +190,11 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
             # a ranking against a ratio that cannot be tested is no ranking
             rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
                                             why=f"{', '.join(unfit)} not testable")
+        elif all(p.answer == NO for p in parts):
+            # "especially for random" qualifies a loss of quality: where no layout loses
+            # any, which one loses least or most says nothing about the claim
+            rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
+                                            why="no layout's quality falls from 60² to 80²")
         parts.append(rank_part)
     return parts
 
@@ -214,8 +219,10 @@ def claim_relaxed(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
 
 def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     """Claim 6 on one measure: the best (lowest, mean over seeds) unrelaxed case with
-    n >= claim_min_n is regular with n >= claim_fine_n, beyond the interval of the ratio
-    best-other / best-regular-fine (docs/postprocessing.md, "Claim 6")."""
+    n >= claim_min_n is regular with n >= claim_fine_n: with seeds, beyond the interval of the
+    ratio best-other / best-regular-fine (threshold 1); with one seed, which has no interval,
+    clearly: above claim_clear_ratio yes, below its inverse no, and between the two the cases
+    tie, undecided (docs/postprocessing.md, "Claim 6")."""
     # an artefact group cannot be the best (or the reference) result
     groups = [(d, n, False) for n in _resolutions(sample, cfg.claim_min_n)
               for d in DISTRIBUTIONS if (d, n, False) not in sample.artefacts]
@@ -227,8 +234,16 @@ def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
         return []
     best_fine = min(fine, key=fine.get)
     best_rest = min(rest, key=rest.get)
-    part = compare(sample, f"best other {best_rest[0]}_{best_rest[1]} / best regular fine "
-                   f"regular_{best_fine[1]}", measure, best_rest, best_fine, 1.0)
+    label = f"best other {best_rest[0]}_{best_rest[1]} / best regular fine regular_{best_fine[1]}"
+    part = compare(sample, label, measure, best_rest, best_fine, 1.0)
+    if part.ratio.spread:
+        return [part]
+    # one seed: a difference of a few per cent lies inside the seed-to-seed scatter, which one
+    # run cannot measure, so only a clear one decides
+    margin = cfg.claim_clear_ratio
+    part = compare(sample, label, measure, best_rest, best_fine, margin)
+    if part.answer == NO and not part.ratio.below(1.0 / margin):
+        part = dataclasses.replace(part, answer=UNDECIDED, why="a tie within the clear margin")
     return [part]
 
 

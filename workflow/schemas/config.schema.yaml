@@ -240,7 +240,7 @@ properties:
       claim_min_n: {description: "claims 1, 2 and 6 use only resolutions n >= this (the paper discards 20^2)", type: integer, minimum: 2, default: 40}
       claim_fine_n: {description: "smallest n that counts as fine in claim 6", type: integer, minimum: 2, default: 60}
       claim_order_ratio: {description: "noisier means a noise ratio above this (claims 1, 2)", type: number, exclusiveMinimum: 0, default: 1.0}
-      claim_clear_ratio: {description: "clearly larger error means a ratio above this (claim 3)", type: number, exclusiveMinimum: 0, default: 1.2}
+      claim_clear_ratio: {description: "clearly means a ratio above this: a clearly larger error (claim 3), a clearly best case on one seed (claim 6: within this margin the cases tie)", type: number, exclusiveMinimum: 0, default: 1.2}
       claim_worse_ratio: {description: "lower quality means an error ratio above this (claim 4)", type: number, exclusiveMinimum: 0, default: 1.05}
       claim_improvement: {description: "relative error reduction that counts as an improvement (claim 5)", type: number, minimum: 0, default: 0.10}
       spin_up_s: {description: "claims are judged at every stored instant from this time on [s]", type: number, minimum: 0, default: 0.05}
