@@ -93,7 +93,8 @@ def test_error_fields_share_one_colour_scale(kind):
     allv = np.concatenate([v.ravel() for _, v in fields.values()])
     assert meshes[0].norm.vmax == pytest.approx(np.percentile(allv, 99))
     assert meshes[0].norm.vmax < allv.max()
-    assert ("/ U" if kind == "abs" else "/ s_{ref}") in bars[0].get_ylabel()
+    # the bar lies below the grid: its label is on its x axis
+    assert ("/ U" if kind == "abs" else "/ s_{ref}") in bars[0].get_xlabel()
     assert "no run" in texts(fig)
 
 

@@ -11,6 +11,7 @@ import matplotlib
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.ticker import NullFormatter
 
 from sphcore.params import DISTRIBUTIONS
@@ -18,7 +19,6 @@ from sphcore.post.metrics import loglog_slope
 from sphcore.present.figures.plotting import (
     ABBREV,
     COLOURS,
-    LINE_LABELS,
     NAMES,
     _edges,
     _grid_figure,
@@ -53,12 +53,20 @@ def fig_history(curves: Sequence[Mapping[str, Any]],
         for c in sorted(mine, key=lambda c: (c["n"], c["relaxed"], c["case_id"])):
             ax.plot(c["t"], c["ke"], ls="--" if c["relaxed"] else "-",
                     color=colour[int(c["n"])], lw=1.0, label=str(c["case_id"]))
-        ax.set_title(NAMES.get(d, d), fontsize=10)
-        ax.set_xlabel("time t [s]")
+        ax.set_title(NAMES.get(d, d), fontsize=11)
+        ax.set_xlabel("time t [s]", fontsize=10)
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6)
-    axes[0, 0].set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")
+    axes[0, 0].set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$", fontsize=10)
+    if ns:
+        # one key for the figure: colour = resolution, dashed = the pre-relaxed start
+        keys = [Line2D([], [], color=colour[n], lw=1.5) for n in ns]
+        names = [f"{n}²" for n in ns]
+        if any(c["relaxed"] for c in curves):
+            keys.append(Line2D([], [], color="0.3", ls="--", lw=1.5))
+            names.append("pre-relaxed start")
+        fig.legend(keys, names, loc="outside lower center", ncol=len(names), fontsize=10,
+                   frameon=False)
     fig.suptitle("Kinetic energy of the fluid")
     return fig
 
@@ -128,11 +136,13 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
     ``cases``: {"relaxed": id, "unrelaxed": id, "regular": id} (None where absent);
     ``relax_curve``: (time [s], E_k / (rho0 U^2 L^2 / 2)) of the relaxation run, if any.
     """
-    fig, axes = _grid_figure(2, 2, panel=3.0)
+    # one row: printed at the text width with three schemes stacked, each panel stays readable
+    fig, row = _grid_figure(1, 4, panel=2.6)
+    axes = row[0]
     style = {"relaxed": COLOURS["relaxed"], "unrelaxed": COLOURS["random"],
              "regular": COLOURS["regular"]}
     present = {k: v for k, v in cases.items() if v}
-    for ax, line in zip(axes[0], ("v_horizontal", "u_vertical"), strict=True):
+    for ax, line in zip(axes[:2], ("v_horizontal", "u_vertical"), strict=True):
         drawn = ref = False
         for role, cid in present.items():
             sub = profiles[(profiles["case_id"] == cid) & (profiles["line"] == line)] \
@@ -147,9 +157,9 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
             _note(ax, "no relaxed case in this study")
             continue
         _line_axes(ax, line)
-        ax.set_title(LINE_LABELS[line][2], fontsize=9)
-        ax.legend(fontsize=7)
-    ax = axes[1, 0]
+        ax.set_title({"v_horizontal": "v/U on y = L/2", "u_vertical": "u/U on x = L/2"}[line],
+                     fontsize=10)
+    ax = axes[2]
     rows = metrics[metrics["case_id"].isin(list(present.values()))] if not metrics.empty \
         else metrics
     if rows.empty:
@@ -165,12 +175,11 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
             ax.bar(np.arange(len(names)) + k * width, vals, width, label=cid,
                    color=style.get(role, "0.3"))
         ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2,
-                      ["field RMS\ne_abs", "centreline\nRMS error", "centreline\nnoise"],
-                      fontsize=7)
+                      ["field\nerror", "centreline\nerror", "centreline\nnoise"],
+                      fontsize=9)
         ax.set_ylabel("value / U")
-        ax.legend(fontsize=7)
-        ax.set_title("Errors and noise", fontsize=9)
-    ax = axes[1, 1]
+        ax.set_title("Errors and noise", fontsize=10)
+    ax = axes[3]
     if relax_curve is None or len(relax_curve[0]) == 0:
         _note(ax, "no relaxation history given")
     else:
@@ -178,8 +187,13 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
         ax.set_yscale("log" if np.nanmin(relax_curve[1]) > 0 else "linear")
         ax.set_xlabel("time in the relaxation t [s]")
         ax.set_ylabel(r"$E_k / (\rho_0 U^2 L^2 / 2)$")
-        ax.set_title("Kinetic energy during relaxation", fontsize=9)
+        ax.set_title("Kinetic energy, lid at rest", fontsize=10)
         ax.grid(alpha=0.3)
+    handles = axes[0].get_legend_handles_labels()
+    if handles[1]:
+        # one key: the profile lines and the bars share the cases' colours
+        fig.legend(*handles, loc="outside lower center", ncol=len(handles[1]), fontsize=10,
+                   frameon=False)
     fig.suptitle("Effect of pre-relaxing a random start")
     return fig
 

@@ -3,7 +3,6 @@ centreline profiles; each builder takes data (never paths) and returns a Figure.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -12,11 +11,14 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from sphcore.params import DISTRIBUTIONS
 from sphcore.present.figures.plotting import (
     ABBREV,
     COLOURS,
+    GRID_FONT,
+    GRID_PANEL,
     LINE_LABELS,
     RESOLUTIONS,
     Key,
@@ -38,9 +40,9 @@ def fig_initial(layouts: Mapping[Key, tuple[np.ndarray, np.ndarray]],
 
     ``layouts[(distribution, n)] = (fluid (N, 2), walls (W, 2))`` in x/L, y/L.
     """
-    fig, axes = _grid_figure(len(resolutions), len(distributions))
+    fig, axes = _grid_figure(len(resolutions), len(distributions), panel=GRID_PANEL)
     for i, n in enumerate(resolutions):
-        size = max(0.3, 60.0 / n)
+        size = max(0.15, 16.0 / n)  # marker area [pt^2] for panels of GRID_PANEL
         for j, d in enumerate(distributions):
             ax = axes[i, j]
             if (d, n) not in layouts:
@@ -58,10 +60,10 @@ def fig_initial(layouts: Mapping[Key, tuple[np.ndarray, np.ndarray]],
     if layouts:
         handles = [Line2D([], [], ls="", marker=m, color=c, ms=5) for m, c in
                    (("o", "tab:blue"), ("s", "tab:red"), ("s", "tab:orange"))]
-        fig.legend(handles, ["fluid particles", "wall particles (at rest)",
-                             "lid particles (moving at U)"], loc="outside lower center",
-                   ncols=3, fontsize=8)
-    fig.suptitle("Initial particle distributions")
+        fig.legend(handles, ["fluid particles", "wall particles", "lid particles (at U)"],
+                   loc="outside lower center", ncols=3, fontsize=GRID_FONT["label"],
+                   frameon=False, handletextpad=0.2, columnspacing=0.8)
+    fig.suptitle("Initial particle distributions", fontsize=GRID_FONT["title"] + 1)
     return fig
 
 
@@ -86,7 +88,7 @@ def fig_error_field(fields: Mapping[Key, tuple[np.ndarray, np.ndarray]], kind: s
         else:
             vmax = float(np.percentile(allv, 99))
     norm = Normalize(vmin=0.0, vmax=vmax if vmax > 0 else 1.0)
-    fig, axes = _grid_figure(len(resolutions), len(distributions), extra_right=0.8)
+    fig, axes = _grid_figure(len(resolutions), len(distributions), panel=GRID_PANEL)
     mappable = None
     for i, n in enumerate(resolutions):
         for j, d in enumerate(distributions):
@@ -103,10 +105,14 @@ def fig_error_field(fields: Mapping[Key, tuple[np.ndarray, np.ndarray]], kind: s
     if mappable is None:
         mappable = ScalarMappable(norm=norm, cmap="viridis")
     extend = "max" if allv.size and allv.max() > norm.vmax else "neither"
-    cbar = fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.6, extend=extend)
-    cbar.set_label(label)
-    title = {"abs": "Absolute", "rel": "Relative"}[kind]
-    fig.suptitle(f"{title} velocity-magnitude difference, SPH vs reference")
+    # the colour bar below the grid keeps the figure portrait: three schemes print side by side
+    cbar = fig.colorbar(mappable, ax=axes.ravel().tolist(), location="bottom", shrink=0.9,
+                        aspect=30, extend=extend)
+    cbar.set_label(label, fontsize=GRID_FONT["label"])
+    cbar.ax.tick_params(labelsize=GRID_FONT["ticks"] + 1)
+    cbar.ax.xaxis.set_major_locator(MaxNLocator(5))
+    title = {"abs": "Speed error", "rel": "Relative speed error"}[kind]
+    fig.suptitle(f"{title}, SPH against the reference", fontsize=GRID_FONT["title"] + 1)
     return fig
 
 
@@ -127,10 +133,10 @@ def fig_centreline(profiles: pd.DataFrame, line: str,
 
     ``profiles``: the tidy table of ``post.tables.profile_frame`` (several cases concatenated).
     """
-    cols = 2 if len(resolutions) > 2 else max(len(resolutions), 1)
-    rows = max(math.ceil(len(resolutions) / cols), 1)
-    fig, axes = _grid_figure(rows, cols, panel=3.0)
+    # one row: printed at the text width with three schemes stacked, each panel stays readable
+    fig, axes = _grid_figure(1, max(len(resolutions), 1), panel=2.6)
     base = first_cases(profiles[profiles["line"] == line]) if not profiles.empty else profiles
+    legend: tuple[list, list] = ([], [])
     for k, ax in enumerate(axes.ravel()):
         if k >= len(resolutions):
             ax.set_visible(False)
@@ -151,7 +157,14 @@ def fig_centreline(profiles: pd.DataFrame, line: str,
             _note(ax, f"n = {n}: no run")
             continue
         _line_axes(ax, line)
-        ax.set_title(f"{n}×{n}", fontsize=10)
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle(LINE_LABELS[line][2])
+        ax.set_title(f"{n}×{n}", fontsize=11)
+        ax.tick_params(labelsize=9)
+        handles = ax.get_legend_handles_labels()
+        if len(handles[1]) > len(legend[1]):
+            legend = handles
+    if legend[1]:
+        # one key for the figure: the same layouts and reference in every panel
+        fig.legend(*legend, loc="outside lower center", ncol=len(legend[1]), fontsize=10,
+                   frameon=False)
+    fig.suptitle(LINE_LABELS[line][2], fontsize=12)
     return fig

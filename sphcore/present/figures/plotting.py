@@ -39,19 +39,27 @@ def _grid_figure(rows: int, cols: int, panel: float = 2.3, extra_right: float = 
     return fig, axes
 
 
+# the 4 x 3 grids (the paper's Figures 1-3): small panels and large type, since the report
+# prints three schemes' grids side by side, each at a third of the text width
+GRID_PANEL = 1.25  # [in]
+GRID_FONT = {"title": 11, "label": 10, "ticks": 9}
+
+
 def _label_grid(axes: np.ndarray, distributions: Sequence[str], resolutions: Sequence[int],
                 xlabel: str = "x/L", ylabel: str = "y/L") -> None:
     for i, n in enumerate(resolutions):
         for j, d in enumerate(distributions):
             ax = axes[i, j]
             if i == 0:
-                ax.set_title(NAMES.get(d, d), fontsize=10)
+                ax.set_title(NAMES.get(d, d), fontsize=GRID_FONT["title"])
             if i == len(resolutions) - 1:
-                ax.set_xlabel(xlabel)
+                ax.set_xlabel(xlabel, fontsize=GRID_FONT["label"])
             if j == 0:
-                ax.set_ylabel(f"{n}×{n}\n{ylabel}")
+                ax.set_ylabel(f"{n}×{n}\n{ylabel}", fontsize=GRID_FONT["label"])
+            ax.set_xticks([0, 0.5, 1], ["0", "0.5", "1"])
+            ax.set_yticks([0, 0.5, 1], ["0", "0.5", "1"])
             ax.tick_params(labelleft=j == 0, labelbottom=i == len(resolutions) - 1,
-                           labelsize=7)
+                           labelsize=GRID_FONT["ticks"])
 
 
 def _square(ax: Axes) -> None:
