@@ -769,6 +769,7 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
     ratios, and under which scheme the layout weighs most and least on the error."""
     from sphcore.post.config import PostConfig
     from sphcore.present.report.answer import together_sentences
+    from sphcore.present.report.health import _num2
 
     rows = []
     for scheme, (err, noise) in {"a": (2.0, 10.0), "b": (4.0, 50.0), "c": (1.1, 3.0)}.items():
@@ -783,6 +784,17 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
                            "2 under a, 4 under b and 1.1 under c (noise: 10, 50 and 3)")
     assert text.endswith("weighs most on the error under b, least under c.")
     assert together_sentences(groups, ["a"], PostConfig()) == []  # one scheme: nothing to add
+    # the centreline error, free of the schemes' different masks: random/regular 3, 5, 1.5
+    # keeps the order of 2, 4, 1.1; 5, 3, 1.5 does not
+    for line, order in (({"a": 3.0, "b": 5.0, "c": 1.5}, "the same order"),
+                        ({"a": 5.0, "b": 3.0, "c": 1.5}, "another order")):
+        g = groups.assign(profile_rms_error_over_U=[
+            0.02 * (line[r["scheme"]] if r["distribution"] == "random" else 1.0)
+            for _, r in groups.iterrows()])
+        (text,) = together_sentences(g, ["a", "b", "c"], PostConfig(claim_fine_n=60))
+        assert text.endswith("Each field-error ratio is taken on its scheme's common mask; on "
+                             "the centrelines, which no mask touches, the ratios are "
+                             f"{_num2(line['a'])}, {_num2(line['b'])} and 1.5, in {order}.")
 
 
 def test_an_artefact_run_is_never_marked_best() -> None:

@@ -18,6 +18,8 @@ from sphcore.present.report.claims import ERROR, NOISE, VERDICT_CLASSES, _row, c
 from sphcore.present.report.formatting import column_formatter
 from sphcore.present.report.health import _finite, _num2, health_sentence
 
+CENTRELINE_ERROR = "profile_rms_error_over_U"  # RMS of the centreline profiles' error /U
+
 # the finest resolution a claim may be judged on without the doubtful runs
 DROPPED_N = 80
 
@@ -233,9 +235,18 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
         return ", ".join(parts[:-1]) + " and " + parts[-1]
 
     most, least = max(err, key=err.get), min(err, key=err.get)
-    return [f"At {fine}² the field error of the random start over the lattice's is "
+    text = (f"At {fine}² the field error of the random start over the lattice's is "
             f"{listed(err, True)} (noise: {listed(noise, False)}): the layout weighs most on "
-            f"the error under {most}, least under {least}."]
+            f"the error under {most}, least under {least}.")
+    # each field-error ratio is on its own scheme's common mask; the centreline error needs
+    # no mask, so it tells whether the masks' differences change the order
+    line = {s: ratio(s, CENTRELINE_ERROR) for s in schemes}
+    if all(math.isfinite(v) for v in line.values()):
+        order = sorted(err, key=err.get) == sorted(line, key=line.get)
+        text += (f" Each field-error ratio is taken on its scheme's common mask; on the "
+                 f"centrelines, which no mask touches, the ratios are {listed(line, False)}"
+                 + (", in the same order." if order else ", in another order."))
+    return [text]
 
 
 def _names(schemes: Sequence[str], conjunction: str = "and") -> str:
