@@ -426,8 +426,9 @@ def test_verdicts_without_80(study: dict) -> None:
         for s, cell in zip(SCHEMES, row["cells"], strict=True):
             v = expected[(expected["scheme"] == s) & (expected["claim_id"] == row["id"])]
             text = v["verdict"].iloc[0]
-            if row["id"] == 4:  # needs 80^2
-                text = "cannot be judged"
+            if row["id"] == 4:  # needs 80^2: never judged without it, said in section 2
+                assert "without 80²" not in " ".join(cell["lines"])
+                continue
             # said where it changes the verdict, and only there
             said = f"without 80²: {text}"
             if text != cell["verdict"]:
@@ -786,15 +787,15 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
     assert together_sentences(groups, ["a"], PostConfig()) == []  # one scheme: nothing to add
     # the centreline error, free of the schemes' different masks: random/regular 3, 5, 1.5
     # keeps the order of 2, 4, 1.1; 5, 3, 1.5 does not
-    for line, order in (({"a": 3.0, "b": 5.0, "c": 1.5}, "the same order"),
-                        ({"a": 5.0, "b": 3.0, "c": 1.5}, "another order")):
+    for line, order in (({"a": 3.0, "b": 5.0, "c": 1.5}, "alike"),
+                        ({"a": 5.0, "b": 3.0, "c": 1.5}, "otherwise")):
         g = groups.assign(profile_rms_error_over_U=[
             0.02 * (line[r["scheme"]] if r["distribution"] == "random" else 1.0)
             for _, r in groups.iterrows()])
         (text,) = together_sentences(g, ["a", "b", "c"], PostConfig(claim_fine_n=60))
-        assert text.endswith("Each field-error ratio is taken on its scheme's common mask; on "
-                             "the centrelines, which no mask touches, the ratios are "
-                             f"{_num2(line['a'])}, {_num2(line['b'])} and 1.5, in {order}.")
+        assert f"(noise: 10, 50 and 3; each on its scheme's common mask, and the mask-free " \
+            f"centreline error orders them {order}: {_num2(line['a'])}, {_num2(line['b'])} " \
+            "and 1.5): the layout" in text
 
 
 def test_an_artefact_run_is_never_marked_best() -> None:

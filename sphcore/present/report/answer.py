@@ -197,10 +197,10 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
     holds = str(row.get("holds_at", "")).strip()
     # the seeds are said once, under the table; "k of m times" is explained there
     line = holds.removeprefix("holds at ")
-    if no80 is not None:
+    # claim 4 is the comparison with 80²: without those runs it is never judged, which the
+    # claims table (section 2) says once
+    if no80 is not None and cid != 4:
         v = str(no80.get("verdict", "")).strip()
-        if cid == 4 and v == "undecided":
-            v = "cannot be judged"
         if v != verdict:  # said only where leaving out the 80² runs changes the verdict
             line = f"{line} · without 80²: {v}" if line else f"without 80²: {v}"
     lines = [line] if line else []
@@ -235,18 +235,17 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
         return ", ".join(parts[:-1]) + " and " + parts[-1]
 
     most, least = max(err, key=err.get), min(err, key=err.get)
-    text = (f"At {fine}² the field error of the random start over the lattice's is "
-            f"{listed(err, True)} (noise: {listed(noise, False)}): the layout weighs most on "
-            f"the error under {most}, least under {least}.")
     # each field-error ratio is on its own scheme's common mask; the centreline error needs
     # no mask, so it tells whether the masks' differences change the order
     line = {s: ratio(s, CENTRELINE_ERROR) for s in schemes}
+    check = ""
     if all(math.isfinite(v) for v in line.values()):
         order = sorted(err, key=err.get) == sorted(line, key=line.get)
-        text += (f" Each field-error ratio is taken on its scheme's common mask; on the "
-                 f"centrelines, which no mask touches, the ratios are {listed(line, False)}"
-                 + (", in the same order." if order else ", in another order."))
-    return [text]
+        check = (f"; each on its scheme's common mask, and the mask-free centreline error "
+                 f"orders them {'alike' if order else 'otherwise'}: {listed(line, False)}")
+    return [f"At {fine}² the field error of the random start over the lattice's is "
+            f"{listed(err, True)} (noise: {listed(noise, False)}{check}): the layout weighs "
+            f"most on the error under {most}, least under {least}."]
 
 
 def _names(schemes: Sequence[str], conjunction: str = "and") -> str:
