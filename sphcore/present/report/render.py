@@ -304,7 +304,8 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
         merged = _merged_runs(sub)
         if merged:
             facts.append(f"fluid particles merge (two closer than {MERGED_SPACING:g} Δ) during "
-                         + ", ".join(merged) + ": the verdicts do not flag it yet")
+                         + ", ".join(merged) + ": they count in the verdicts, since merging is "
+                         "not an artefact criterion (why: docs/findings.md)")
         out.append({"scheme": s, "facts": facts, "affected": entry["affected"],
                     "unsteady": unsteady, "title": entry["title"]})
     return {"schemes": out}
