@@ -785,17 +785,25 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
                            "2 under a, 4 under b and 1.1 under c (noise: 10, 50 and 3)")
     assert text.endswith("weighs most on the error under b, least under c.")
     assert together_sentences(groups, ["a"], PostConfig()) == []  # one scheme: nothing to add
+    # b's lattice noise at its floor (1e-4 within 2x of 6e-5): its noise ratio is a bound; b's
+    # error is its random start's own flow: said where b weighs most
+    floored = groups.assign(profile_noise_floor_over_U=[
+        6e-5 if r["scheme"] == "b" else 1e-6 for _, r in groups.iterrows()])
+    (text,) = together_sentences(floored, ["a", "b", "c"], PostConfig(claim_fine_n=60),
+                                 own_flow=["b"], where="section 5")
+    assert "(noise: 10, ≥ 50 and 3)" in text
+    assert text.endswith("weighs most on the error under b (its random start's own flow, "
+                         "section 5), least under c.")
     # the centreline error, free of the schemes' different masks: random/regular 3, 5, 1.5
     # keeps the order of 2, 4, 1.1; 5, 3, 1.5 does not
-    for line, order in (({"a": 3.0, "b": 5.0, "c": 1.5}, "alike"),
-                        ({"a": 5.0, "b": 3.0, "c": 1.5}, "otherwise")):
+    for line, order in (({"a": 3.0, "b": 5.0, "c": 1.5}, ""),
+                        ({"a": 5.0, "b": 3.0, "c": 1.5}, ", in another order")):
         g = groups.assign(profile_rms_error_over_U=[
             0.02 * (line[r["scheme"]] if r["distribution"] == "random" else 1.0)
             for _, r in groups.iterrows()])
         (text,) = together_sentences(g, ["a", "b", "c"], PostConfig(claim_fine_n=60))
-        assert f"(noise: 10, 50 and 3; each on its scheme's common mask, and the mask-free " \
-            f"centreline error orders them {order}: {_num2(line['a'])}, {_num2(line['b'])} " \
-            "and 1.5): the layout" in text
+        assert f"(noise: 10, 50 and 3; centreline error, free of the masks: " \
+            f"{_num2(line['a'])}, {_num2(line['b'])} and 1.5{order}): the layout" in text
 
 
 def test_an_artefact_run_is_never_marked_best() -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 import pandas as pd
@@ -208,11 +208,14 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
             "doubtful": doubtful}
 
 
-def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -> list[str]:
+def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any,
+                       own_flow: Sequence[str] = (), where: str = "") -> list[str]:
     """What the schemes say together, in one sentence: at the fine resolution
     (``claim_fine_n``, or the finest the schemes share), each scheme's random/regular field
-    error and noise ratios, and under which scheme the layout weighs most and least on the
-    error."""
+    error and noise ratios (a lower bound, ≥, where the lattice's noise is at its floor), and
+    under which scheme the layout weighs most and least on the error; ``own_flow``: the
+    schemes whose random-start error is the start's own flow (coherent.coherent_findings),
+    ``where`` the section that shows it."""
     if len(schemes) < 2:
         return []
     shared = set.intersection(*[
@@ -230,8 +233,12 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
     if not all(math.isfinite(v) for v in (*err.values(), *noise.values())):
         return []
 
-    def listed(values: Mapping[str, float], names: bool) -> str:
-        parts = [_num2(v) + (f" under {s}" if names else "") for s, v in values.items()]
+    floor = {s for s in schemes if _g(groups, s, "regular", fine, NOISE)
+             <= cfg.noise_floor_margin * _g(groups, s, "regular", fine, NOISE_FLOOR)}
+
+    def listed(values: Mapping[str, float], names: bool, bound: Collection[str] = ()) -> str:
+        parts = [("≥ " if s in bound else "") + _num2(v) + (f" under {s}" if names else "")
+                 for s, v in values.items()]
         return ", ".join(parts[:-1]) + " and " + parts[-1]
 
     most, least = max(err, key=err.get), min(err, key=err.get)
@@ -241,11 +248,13 @@ def together_sentences(groups: pd.DataFrame, schemes: Sequence[str], cfg: Any) -
     check = ""
     if all(math.isfinite(v) for v in line.values()):
         order = sorted(err, key=err.get) == sorted(line, key=line.get)
-        check = (f"; each on its scheme's common mask, and the mask-free centreline error "
-                 f"orders them {'alike' if order else 'otherwise'}: {listed(line, False)}")
+        check = (f"; centreline error, free of the masks: {listed(line, False)}"
+                 + ("" if order else ", in another order"))
+    why = (f" (its random start's own flow{', ' + where if where else ''})"
+           if most in own_flow else "")
     return [f"At {fine}² the field error of the random start over the lattice's is "
-            f"{listed(err, True)} (noise: {listed(noise, False)}{check}): the layout weighs "
-            f"most on the error under {most}, least under {least}."]
+            f"{listed(err, True)} (noise: {listed(noise, False, floor)}{check}): the layout "
+            f"weighs most on the error under {most}{why}, least under {least}."]
 
 
 def _names(schemes: Sequence[str], conjunction: str = "and") -> str:
@@ -352,8 +361,10 @@ def bottom_line(groups: pd.DataFrame, claims: pd.DataFrame | None, schemes: Sequ
 def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
                    no80: pd.DataFrame | None, parts: pd.DataFrame | None,
                    schemes: Sequence[str], config: Mapping[str, Any],
-                   timestep: Mapping[str, Any]) -> dict[str, Any]:
-    """Page 1 and the claims page as template data."""
+                   timestep: Mapping[str, Any], own_flow: Sequence[str] = (),
+                   own_flow_where: str = "") -> dict[str, Any]:
+    """Page 1 and the claims page as template data; ``own_flow`` and ``own_flow_where`` as
+    ``own_flow`` and ``where`` of ``together_sentences``."""
     cfg = post_config(config)
     resolutions = sorted(int(n) for n in set(groups["n"])) if len(groups) else []
     claim_ids = sorted({int(c) for c in claims["claim_id"]}) if claims is not None \
@@ -394,7 +405,7 @@ def answer_section(groups: pd.DataFrame, claims: pd.DataFrame | None,
                               {p["scheme"]: {k for _, k, _ in p["doubt"].groups}
                                | set(p["doubt"].over_limit) for p in per_scheme}),
         "schemes": per_scheme,
-        "together": together_sentences(groups, schemes, cfg),
+        "together": together_sentences(groups, schemes, cfg, own_flow, own_flow_where),
         "matrix": matrix,
         "one_seed": one_seed,
         "seeds": seeds,

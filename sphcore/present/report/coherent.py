@@ -64,8 +64,9 @@ def rest_flow(path: PathLike) -> dict[str, Any] | None:
     return {"time": t, "speed": speed, "rho": rho}
 
 
-def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> str:
-    """What the lid-at-rest run says of the error at the instants ``picks``."""
+def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> tuple[str, bool]:
+    """What the lid-at-rest run says of the error at the instants ``picks``, and whether the
+    error is the start's own flow."""
     f = _num2
     t, speed = rest["time"], rest["speed"]
     lo, hi = rest["rho"]
@@ -74,10 +75,10 @@ def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> str:
     if not np.any(speed > 0):
         return (f"With the lid at rest (this start's pre-relaxation run) the layout does not "
                 f"move, {density}: a start at rest is an equilibrium of the scheme, so the "
-                f"error is the lid-driven flow computed on the disordered layout.")
+                f"error is the lid-driven flow computed on the disordered layout."), False
     covered = [p for p in picks if p["t"] <= t[-1] * (1 + 1e-9)]
     if not covered or "error" not in covered[0]:
-        return ""
+        return "", False
     own = [float(np.interp(p["t"], t, speed)) for p in covered]
     errs = [float(p["error"]) for p in covered]
     times = ", ".join(f"{p['t']:.3g}" for p in covered)
@@ -89,8 +90,8 @@ def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> str:
                 for o, e in zip(own, errs, strict=True))
     if agree:
         return moved + ("The error is the start's own flow, set off by its density, not an "
-                        "error of the lid-driven flow.")
-    return moved + ("The start's own flow does not account for the error alone.")
+                        "error of the lid-driven flow."), True
+    return moved + "The start's own flow does not account for the error alone.", False
 
 
 def coherent_sentences(series: pd.DataFrame | None, schemes: Sequence[str], n: int,
@@ -100,9 +101,17 @@ def coherent_sentences(series: pd.DataFrame | None, schemes: Sequence[str], n: i
     times its noise, both the mean over the last ``average_last`` instants: the two values and
     the bias at the first, middle and last instant, then, where ``rest`` has the scheme's
     lid-at-rest run of that start (``rest_flow``), what it says of the error."""
+    return coherent_findings(series, schemes, n, average_last, distribution, rest)[0]
+
+
+def coherent_findings(series: pd.DataFrame | None, schemes: Sequence[str], n: int,
+                      average_last: int, distribution: str = "random",
+                      rest: Mapping[str, Mapping[str, Any]] | None = None
+                      ) -> tuple[list[str], list[str]]:
+    """``coherent_sentences`` and the schemes whose error is the start's own flow."""
     if series is None or series.empty or not {BIAS, NOISE, "start"} <= set(series.columns):
-        return []
-    out = []
+        return [], []
+    out, own = [], []
     name = LAYOUT_NAMES.get(distribution, distribution)
     for s in schemes:
         g = bias_over_time(series, s, distribution, n)
@@ -123,9 +132,12 @@ def coherent_sentences(series: pd.DataFrame | None, schemes: Sequence[str], n: i
                 f"large-scale error, not noise: its bias is {f(bias)} U against "
                 f"{f(noise)} U noise, and {trend} ({path}).")
         if rest and s in rest:
-            text = f"{text} {_rest_sentence(rest[s], picks)}".rstrip()
+            said, is_own = _rest_sentence(rest[s], picks)
+            text = f"{text} {said}".rstrip()
+            if is_own:
+                own.append(s)
         out.append(text)
-    return out
+    return out, own
 
 
 def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: Any,
@@ -136,7 +148,7 @@ def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: A
     the lid-at-rest runs among ``relax_files`` ("{scheme}/{case}": relax.h5) of that start."""
     ns = sorted(int(n) for n in resolutions)
     if not ns:
-        return {"sentences": [], "n": None}
+        return {"sentences": [], "n": None, "own_flow": []}
     n = cfg.claim_fine_n if cfg.claim_fine_n in ns else ns[-1]
     rest = {}
     for s in schemes:
@@ -144,6 +156,6 @@ def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: A
         flow = rest_flow(path) if path is not None else None
         if flow is not None:
             rest[s] = flow
-    return {"sentences": coherent_sentences(series, schemes, n, cfg.claim_average_last,
-                                            distribution, rest),
-            "n": n}
+    sentences, own = coherent_findings(series, schemes, n, cfg.claim_average_last,
+                                       distribution, rest)
+    return {"sentences": sentences, "n": n, "own_flow": own}

@@ -202,7 +202,11 @@ def gather(
     if series_df is None:
         notes.append("Without the metrics over time the claims cannot be re-judged without "
                      "the 80² runs.")
-    answer = answer_section(groups, claims_df, no80, parts_df, schemes, config, timestep)
+    coherent = coherent_context(series_df, schemes, cfg, resolutions, relax_files)
+    # the coherent error is shown in the metrics section, which no absent section renumbers
+    answer = answer_section(groups, claims_df, no80, parts_df, schemes, config, timestep,
+                            coherent["own_flow"],
+                            "section " + SECTION_TITLES["metrics"].split()[0])
     # an artefact run is never the "best" of a column
     artefacts = {s["scheme"]: s["doubt"].groups for s in answer["schemes"]}
     tables = {name: metrics_table(groups, name, schemes, claim_min_n=cfg.claim_min_n,
@@ -235,7 +239,7 @@ def gather(
         "tables": tables,
         "doubts": doubts_context(groups, answer, timestep, numbers, post_config(config)),
         "bias": bias_context(groups, schemes, cfg, artefacts=artefacts),
-        "coherent": coherent_context(series_df, schemes, cfg, resolutions, relax_files),
+        "coherent": coherent,
         "n_seeds": n_seeds,
         "relaxation": relaxation,
         "sensitivity": sensitivity_ctx,
@@ -286,8 +290,9 @@ def doubts_context(groups: pd.DataFrame, answer: Mapping[str, Any],
         if "max_abs_error_over_U" in fine and len(fine):
             v = pd.to_numeric(fine["max_abs_error_over_U"], errors="coerce")
             facts.append(f"the max error at {int(top)}² is {fmt(float(v.min()), 2)}–"
-                         f"{fmt(float(v.max()), 2)} U (where: "
-                         f"{numbers.get('fig2_abs_error', 'the error maps')}, section 8)")
+                         f"{fmt(float(v.max()), 2)} U over the last instants ("
+                         f"{numbers.get('fig2_abs_error', 'the error maps')}, section 8, shows "
+                         f"where at the final one)")
         unsteady = d.unsteady
         steady = [f"{r['distribution']}_{int(r['n'])}"
                   + ("" if r["start"] == "layout" else f"_{r['start']}")
