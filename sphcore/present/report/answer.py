@@ -195,8 +195,9 @@ def verdict_cell(row: pd.Series | None, no80: pd.Series | None, cid: int,
         return {"verdict": "not judged", "badge": "none", "lines": []}
     verdict = str(row.get("verdict", "")).strip()
     holds = str(row.get("holds_at", "")).strip()
-    # the seeds are said once, under the table; "k of m times" is explained there
-    line = holds.removeprefix("holds at ")
+    # the seeds are said once, under the table; "reproduced at k of m times" is explained
+    # there (named so, a "partly" verdict's "0 of 7" does not read as its own count)
+    line = "reproduced at " + holds.removeprefix("holds at ") if holds else ""
     # claim 4 is the comparison with 80²: without those runs it is never judged, which the
     # claims table (section 2) says once
     if no80 is not None and cid != 4:
