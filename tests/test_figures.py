@@ -160,6 +160,10 @@ def test_history_convergence_relaxation_reference():
     fig = F.fig_relaxation(pd.DataFrame(), pd.DataFrame(),
                            {"relaxed": None, "unrelaxed": None, "regular": None})
     assert len(panels(fig)) == 4 and "no relaxation history given" in texts(fig)
+    # a relaxation in which nothing moved (delta's start at rho0 and at rest) says so
+    fig = F.fig_relaxation(profiles_frame(both), metrics_frame(both), ids,
+                           (np.linspace(0, 1, 5), np.zeros(5)))
+    assert "no particle moved" in texts(fig)
 
     u = np.tile(GRID, (10, 1)).T  # u = y
     fig = F.fig_reference(GRID, u, np.zeros_like(u), (0.5, 0.76))

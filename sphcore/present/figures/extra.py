@@ -182,6 +182,10 @@ def fig_relaxation(profiles: pd.DataFrame, metrics: pd.DataFrame,
     ax = axes[3]
     if relax_curve is None or len(relax_curve[0]) == 0:
         _note(ax, "no relaxation history given")
+    elif not np.any(np.asarray(relax_curve[1]) > 0):
+        # a start at rest that is an equilibrium of the scheme: nothing to plot
+        _note(ax, "kinetic energy 0 throughout:\nno particle moved")
+        ax.set_title("Kinetic energy, lid at rest", fontsize=10)
     else:
         ax.plot(relax_curve[0], relax_curve[1], color=COLOURS["relaxed"])
         ax.set_yscale("log" if np.nanmin(relax_curve[1]) > 0 else "linear")
