@@ -414,9 +414,9 @@ class TestClaim4:
         # not reproduced, not "partly"
         ({"regular": 0.875, "pseudorandom": 1.0, "random": 1.125}, ["no"] * 3,
          (1.125, 1.0, "not testable"), "not reproduced"),
-        # at the threshold
+        # at the threshold: no sure loss, so the ranking is undecided as well
         ({"regular": 1.25, "pseudorandom": 1.25, "random": 1.25}, ["undecided"] * 3,
-         (1.25, 1.25, "no"), "undecided"),
+         (1.25, 1.25, "undecided"), "undecided"),
         # some layouts worse
         ({"regular": 1.125, "pseudorandom": 1.375, "random": 1.75}, ["no", "yes", "yes"],
          (1.75, 1.375, "yes"), "partly reproduced"),
@@ -442,6 +442,19 @@ class TestClaim4:
         p = res.parts[1]
         assert (p.label, p.ratio.value, p.ratio.lo, p.ratio.hi, p.answer) == (
             "pseudorandom 80²/60²", 1.5, 1.0, 2.0, "undecided")
+        assert res.verdict == "undecided"
+
+    def test_a_ranking_without_a_sure_loss_is_undecided(self):
+        """Random 80² on four seeds (1, 1, 1.5, 1.5) over 1: ratio 1.25 [1, 1.5] across the
+        threshold, undecided; regular and pseudo-random 1.125, no. No layout surely loses
+        quality, so random's ranking first (1.25 > 1.125) is undecided too (delta's ensemble:
+        0.999, 0.966 and 1.03 [0.986, 1.07] against 1.05), and so is the claim, not partly."""
+        vals = self.errors({"regular": 1.125, "pseudorandom": 1.125, "random": 1.25})
+        vals[("random", 80, False)][PRIMARY_ERROR] = [1.0, 1.0, 1.5, 1.5]
+        res = decide(Sample(table(vals, seeds=(1, 2, 3, 4))), CFG, 4)
+        assert [(p.label, p.answer) for p in res.parts if p.measure == PRIMARY_ERROR] == [
+            ("regular 80²/60²", "no"), ("pseudorandom 80²/60²", "no"),
+            ("random 80²/60²", "undecided"), ("random's ratio the largest", "undecided")]
         assert res.verdict == "undecided"
 
     def test_a_divergence_at_80_counts_as_worse_and_ranks_first(self):

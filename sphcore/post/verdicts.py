@@ -190,11 +190,15 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
             # a ranking against a ratio that cannot be tested is no ranking
             rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
                                             why=f"{', '.join(unfit)} not testable")
-        elif all(p.answer == NO for p in parts):
-            # "especially for random" qualifies a loss of quality: where no layout loses
-            # any, which one loses least or most says nothing about the claim
+        elif not any(p.answer == YES for p in parts):
+            # "especially for random" qualifies a loss of quality: where no layout surely
+            # loses any, which one loses least or most says nothing about the claim; where
+            # a loss is undecided, so is the ranking
             rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
-                                            why="no layout's quality falls from 60² to 80²")
+                                            why="no layout's quality falls from 60² to 80²") \
+                if all(p.answer == NO for p in parts) else \
+                dataclasses.replace(rank_part, answer=UNDECIDED,
+                                    why="whether a layout's quality falls is undecided")
         parts.append(rank_part)
     return parts
 
