@@ -769,7 +769,7 @@ def test_page_one_says_what_the_schemes_say_together() -> None:
     """At the fine resolution (claim_fine_n) each scheme's random/regular error and noise
     ratios, and under which scheme the layout weighs most and least on the error."""
     from sphcore.post.config import PostConfig
-    from sphcore.present.report.answer import together_sentences
+    from sphcore.present.report.across_schemes import together_sentences
     from sphcore.present.report.health import _num2
 
     rows = []
@@ -874,6 +874,31 @@ def test_the_lid_at_rest_run_tells_the_start_s_own_flow_from_the_lid_driven_one(
     assert "at t = 0.015, 0.045 s its RMS speed is 2, 0.35 U" in cut
     (plain,) = coherent_sentences(series, ["tvf"], 60, 3)
     assert "lid at rest" not in plain
+
+
+def test_with_seeds_the_lid_at_rest_run_meets_its_own_seed() -> None:
+    """Ten seeds, one relaxation per seed: the lowest seed's relaxation stands for the start
+    (not seed 10, which sorts first by name, nor another start), and it is set beside that
+    seed's sheared run, not the mean over seeds."""
+    import numpy as np
+
+    from sphcore.present.report.coherent import coherent_sentences, start_relaxation
+
+    files = {f"tvf/random_60_s{k}_relaxed": f"s{k}.h5" for k in (10, 2, 1)}
+    files.update({"tvf/random_600_relaxed": "x.h5", "tvf/pseudorandom_60_relaxed": "y.h5",
+                  "paper/random_60_s1_relaxed": "p.h5"})
+    assert start_relaxation(files, "tvf", "random", 60) == "s1.h5"
+    assert start_relaxation({"tvf/random_60_relaxed": "a.h5"}, "tvf", "random", 60) == "a.h5"
+    assert start_relaxation(files, "delta", "random", 60) is None
+    one = _bias_series([0.78, 0.35, 0.099], 0.016).assign(seed=1,
+                                                           rms_abs_error_over_U=[1.8, 0.24, 0.072])
+    two = one.assign(seed=2, rms_abs_error_over_U=[9.0, 9.0, 9.0])
+    series = pd.concat([one, two], ignore_index=True)
+    own = {"time": 0.015 * np.arange(1, 4), "speed": np.array([2.0, 0.35, 0.11]),
+           "rho": (0.34, 2.7), "seed": 1}
+    (text,) = coherent_sentences(series, ["tvf"], 60, 3, rest={"tvf": own})
+    assert "(the pre-relaxation run of seed 1, beside that seed's sheared run)" in text
+    assert "field error of 1.8, 0.24, 0.072 U" in text and "own flow" in text
 
 
 def test_a_rise_at_an_artefact_resolution_is_not_put_on_the_bias() -> None:

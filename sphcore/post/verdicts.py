@@ -190,15 +190,15 @@ def claim_fine(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
             # a ranking against a ratio that cannot be tested is no ranking
             rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
                                             why=f"{', '.join(unfit)} not testable")
-        elif not any(p.answer == YES for p in parts):
-            # "especially for random" qualifies a loss of quality: where no layout surely
-            # loses any, which one loses least or most says nothing about the claim; where
-            # a loss is undecided, so is the ranking
+        elif all(p.answer == NO for p in parts):
+            # "especially for random" qualifies a loss of quality: where no layout loses any,
+            # which one loses least or most says nothing about the claim
             rank_part = dataclasses.replace(rank_part, answer=NOT_TESTABLE,
-                                            why="no layout's quality falls from 60² to 80²") \
-                if all(p.answer == NO for p in parts) else \
-                dataclasses.replace(rank_part, answer=UNDECIDED,
-                                    why="whether a layout's quality falls is undecided")
+                                            why="no layout's quality falls from 60² to 80²")
+        elif not any(p.answer == YES for p in parts):
+            # no sure loss, some undecided: so is the ranking
+            rank_part = dataclasses.replace(rank_part, answer=UNDECIDED,
+                                            why="whether a layout's quality falls is undecided")
         parts.append(rank_part)
     return parts
 
@@ -243,9 +243,10 @@ def claim_best(sample: Sample, cfg: PostConfig, measure: str) -> list[Part]:
     if part.ratio.spread:
         return [part]
     # one seed: a difference of a few per cent lies inside the seed-to-seed scatter, which one
-    # run cannot measure, so only a clear one decides
+    # run cannot measure, so only a clear one decides (the same ratio, judged again)
     margin = cfg.claim_clear_ratio
-    part = compare(sample, label, measure, best_rest, best_fine, margin)
+    part = testable(sample, Part(label, measure, part.ratio, margin,
+                                 answer(part.ratio, margin)), best_rest, best_fine)
     if part.answer == NO and not part.ratio.below(1.0 / margin):
         part = dataclasses.replace(part, answer=UNDECIDED, why="a tie within the clear margin")
     return [part]

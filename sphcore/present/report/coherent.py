@@ -6,8 +6,8 @@ section of the report)."""
 
 from __future__ import annotations
 
-import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,13 +30,16 @@ COHERENT_RATIO = 3.0
 OWN_FLOW_FACTOR = 2.0
 
 
-def bias_over_time(series: pd.DataFrame, scheme: str, distribution: str, n: int
-                   ) -> pd.DataFrame:
-    """Per stored instant: time [s], the mean bias and noise /U of the scheme's complete
-    layout runs of ``distribution`` at ``n`` (mean over seeds)."""
+def bias_over_time(series: pd.DataFrame, scheme: str, distribution: str, n: int,
+                   seed: int | None = None) -> pd.DataFrame:
+    """Per stored instant: time [s], the mean bias and noise /U (and field error) of the
+    scheme's complete layout runs of ``distribution`` at ``n`` (mean over seeds, or the one
+    ``seed``)."""
     keep = series[(series["scheme"] == scheme) & (series["distribution"] == distribution)
                   & (series["n"] == n) & (series["start"] == "layout")
                   & (series["status"] == "complete")]
+    if seed is not None and "seed" in keep:
+        keep = keep[keep["seed"] == seed]
     agg = {"t": ("time_s", "mean"), "bias": (BIAS, "mean"), "noise": (NOISE, "mean")}
     if FIELD_ERROR in keep:
         agg["error"] = (FIELD_ERROR, "mean")
@@ -46,12 +49,11 @@ def bias_over_time(series: pd.DataFrame, scheme: str, distribution: str, n: int
 def rest_flow(path: PathLike) -> dict[str, Any] | None:
     """What a start does with the lid at rest, from its pre-relaxation run file (the scheme
     unchanged, lid speed 0): the history's time [s] and fluid RMS speed / U (U the sheared
-    run's lid speed), and the fluid density range / rho0 at the first step. None when the
-    file cannot be read or has no history."""
+    run's lid speed), the fluid density range / rho0 at the first step and the layout's seed.
+    None when the file cannot be read or has no history."""
     try:
         run = read_run(path, snapshots=False)
-        attrs, hist = run.attrs, run.history
-        params = json.loads(attrs.get("params", "{}"))
+        attrs, hist, params = run.attrs, run.history, run.params
         t = np.asarray(hist["time"], dtype=float)
         speed = rms_speed_over_U(hist["kinetic_energy"], float(attrs["particle_mass"]),
                                  int(attrs["n_fluid"]), float(params["lid_speed"]))
@@ -61,19 +63,21 @@ def rest_flow(path: PathLike) -> dict[str, Any] | None:
         return None
     if t.size == 0:
         return None
-    return {"time": t, "speed": speed, "rho": rho}
+    return {"time": t, "speed": speed, "rho": rho, "seed": int(attrs["seed"])
+            if "seed" in attrs else None}
 
 
-def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> tuple[str, bool]:
-    """What the lid-at-rest run says of the error at the instants ``picks``, and whether the
-    error is the start's own flow."""
+def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series],
+                   run: str = "this start's pre-relaxation run") -> tuple[str, bool]:
+    """What the lid-at-rest run (named ``run``) says of the error at the instants ``picks``,
+    and whether the error is the start's own flow."""
     f = _num2
     t, speed = rest["time"], rest["speed"]
     lo, hi = rest["rho"]
     density = (f"its density {lo:.3g} ρ0 everywhere at the first step" if hi - lo < 1e-9 else
                f"its density at the first step ranging from {lo:.2g} ρ0 to {hi:.2g} ρ0")
     if not np.any(speed > 0):
-        return (f"With the lid at rest (this start's pre-relaxation run) the layout does not "
+        return (f"With the lid at rest ({run}) the layout does not "
                 f"move, {density}: a start at rest is an equilibrium of the scheme, so the "
                 f"error is the lid-driven flow computed on the disordered layout."), False
     covered = [p for p in picks if p["t"] <= t[-1] * (1 + 1e-9)]
@@ -82,7 +86,7 @@ def _rest_sentence(rest: Mapping[str, Any], picks: Sequence[pd.Series]) -> tuple
     own = [float(np.interp(p["t"], t, speed)) for p in covered]
     errs = [float(p["error"]) for p in covered]
     times = ", ".join(f"{p['t']:.3g}" for p in covered)
-    moved = (f"With the lid at rest (this start's pre-relaxation run) the same layout moves by "
+    moved = (f"With the lid at rest ({run}) the same layout moves by "
              f"itself, {density}: at t = {times} s its RMS speed is "
              f"{', '.join(f(o) for o in own)} U, against the sheared run's field error of "
              f"{', '.join(f(e) for e in errs)} U. ")
@@ -132,12 +136,34 @@ def coherent_findings(series: pd.DataFrame | None, schemes: Sequence[str], n: in
                 f"large-scale error, not noise: its bias is {f(bias)} U against "
                 f"{f(noise)} U noise, and {trend} ({path}).")
         if rest and s in rest:
-            said, is_own = _rest_sentence(rest[s], picks)
+            # the lid-at-rest run is one seed's: set it beside that seed's sheared run
+            seed = rest[s].get("seed")
+            seeds = series.loc[series["scheme"] == s, "seed"].nunique() if "seed" in series \
+                else 1
+            if seed is None or seeds <= 1:
+                said, is_own = _rest_sentence(rest[s], picks)
+            else:
+                mine = bias_over_time(series, s, distribution, n, seed)
+                at = [mine.iloc[k] for k in (0, len(mine) // 2, len(mine) - 1)] \
+                    if len(mine) == len(g) else picks
+                said, is_own = _rest_sentence(rest[s], at, f"the pre-relaxation run of seed "
+                                              f"{seed}, beside that seed's sheared run")
             text = f"{text} {said}".rstrip()
             if is_own:
                 own.append(s)
         out.append(text)
     return out, own
+
+
+def start_relaxation(relax_files: Mapping[str, PathLike], scheme: str, distribution: str,
+                     n: int) -> PathLike | None:
+    """The relaxation file of a start among ``relax_files`` ("{scheme}/{case}": path): case
+    "{distribution}_{n}_relaxed", or with seeds "{distribution}_{n}_s{seed}_relaxed", the
+    lowest seed standing for the start; None when there is none."""
+    found = {int(m.group(1) or 0): p for k, p in relax_files.items()
+             if (m := re.fullmatch(rf"{re.escape(scheme)}/{distribution}_{n}(?:_s(\d+))?_relaxed",
+                                   k))}
+    return found[min(found)] if found else None
 
 
 def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: Any,
@@ -152,7 +178,7 @@ def coherent_context(series: pd.DataFrame | None, schemes: Sequence[str], cfg: A
     n = cfg.claim_fine_n if cfg.claim_fine_n in ns else ns[-1]
     rest = {}
     for s in schemes:
-        path = (relax_files or {}).get(f"{s}/{distribution}_{n}_relaxed")
+        path = start_relaxation(relax_files or {}, s, distribution, n)
         flow = rest_flow(path) if path is not None else None
         if flow is not None:
             rest[s] = flow
